@@ -1,0 +1,46 @@
+name: hawkmoth_hover_sun_du
+description: >
+  Hawk-moth hover with the kinematics of Sun & Du (thesis 3.3.2, Figure 3-8, Table 3-6):
+  planar stroke (beta = theta = 0), weaving amplitude 60.5 deg, pitching amplitude 32 deg about 0,
+  f = 26.3 Hz. Table 3-6 gives L/W = 1.03 and P/W = 47.44 W/kg for the thesis model.
+  NOT GIVEN by the thesis and assumed here: K = 0.01 (harmonic weaving, as Sun & Du's stroke),
+  symmetric rotation (pitching phase 0 with weaving phase 90 deg; the opposite phase gives the
+  same magnitudes with negative lift), and C_eta = 4.5. C_eta was CHOSEN from the grid 3.5..5 as the
+  value closest to the table's P/W (C_eta 3.5 -> -4.9 %, 5 -> +2.1 % in P/W; L/W +3.8..+4.5 %):
+  it is a fitted unstated parameter, not a prediction.
+insect:                      # Appendix A, Table 5-1; coefficients Table 3-4
+  body_mass_mg: 1648.0
+  wing:
+    span_mm: 51.9
+    mean_chord_mm: 18.26
+    mass_mg: 47.0
+    thickness_mm: 0.1          # not given in the thesis (docs/MODEL.md section 2)
+    shape: tear_drop           # Eq. 3-1
+    drag_coefficient_0: 0.07
+    drag_coefficient_90: 3.06
+    rotational_coefficient: 3.141592653589793
+    viscous_torque_mu1: 0.2
+    viscous_torque_mu2: 0.2
+    # translational_coefficient is derived from Eq. 3-19 (1.631 for this wing)
+flight:
+  speed_m_s: 0.0
+kinematics:
+  frequency_hz: 26.3
+  stroke_plane_angle_deg: 0.0
+  weaving_amplitude_deg: 60.5
+  flapping_amplitude_deg: 0.0
+  pitching_amplitude_deg: 32.0
+  weaving_offset_deg: 0.0
+  flapping_offset_deg: 0.0
+  pitching_offset_deg: 0.0
+  weaving_phase_deg: 90.0
+  flapping_phase_deg: 0.0
+  pitching_phase_deg: 0.0
+  weaving_shape_K: 0.01
+  flapping_multiplier_N: 1
+  pitching_shape_C_eta: 4.5
+model:
+  induced_flow: true           # no effect here: v_z = 0 on a planar hover stroke (NOTES)
+resolution:
+  span_elements: 100
+  time_steps: 1000

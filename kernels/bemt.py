@@ -1,0 +1,454 @@
+"""Quasi-steady blade-element-momentum model of one wing pair, for a whole swarm in one launch.
+
+Reads top-down: `ti.func` helpers (one formula each), then `evaluate_swarm`, parallel over
+(particle x time step) with the span elements and the induction solve in registers, then
+`reduce_cycle`, which averages each particle's time steps in a fixed order (deterministic).
+The contract is docs/MODEL.md; equation numbers are those of the thesis.
+
+Integer codes of the options (see OPTION_CODES in taichi_flap/engine.py) arrive in `opts`, the
+physical constants in `consts`; both layouts are listed below.
+"""
+import taichi as ti
+
+# consts layout
+C_SPAN, C_CT, C_CD0, C_CD90, C_CR, C_MU1, C_MU2, C_THICK, C_RHO, C_SPEED = range(10)
+C_BODY_MASS, C_GRAVITY, C_NWING, C_R2, C_TOL, C_FLOOR, C_A0, C_ALIM = range(10, 18)
+N_CONSTS = 18
+# opts layout
+O_INDUCED, O_TIPLOSS, O_FRAME, O_ALPHA, O_DIRECTION, O_PAIRING, O_INERTIA = range(7)
+O_PITCHSIGN, O_DERIV, O_MAXIT, O_HISTORY, O_K75 = range(7, 12)
+N_OPTS = 12
+# per-step channels written by evaluate_swarm
+S_LIFT, S_THRUST, S_PAERO, S_PINER, S_FZAERO, S_FYAERO, S_UREF = range(7)
+S_ITER, S_MAXIT, S_NOTCONV, S_LIMITED, S_DEGEN = range(7, 12)
+N_STEP = 12
+# history channels (one particle)
+H_ALPHA, H_WREL, H_A, H_AP, H_TIPX, H_TIPY, H_TIPZ = range(7)
+N_HIST = 7
+
+PI = 3.141592653589793
+
+
+# ---------------------------------------------------------------- kinematics (3.1.2)
+@ti.func
+def weaving_angle(t, f, amp, offset, phase, K):
+    # Eq. 3-4
+    return amp / ti.asin(K) * ti.asin(K * ti.sin(2.0 * PI * f * t + phase)) + offset
+
+
+@ti.func
+def flapping_angle(t, f, amp, offset, phase, N):
+    # printed body of Eq. 3-6 (NOTES 1)
+    return amp * ti.cos(2.0 * PI * N * f * t + phase) + offset
+
+
+@ti.func
+def pitching_angle(t, f, amp, offset, phase, C_eta, sign):
+    # printed body of Eq. 3-5 (NOTES 1); sign = pitch_phase_sign
+    return amp / ti.tanh(C_eta) * ti.tanh(C_eta * ti.sin(2.0 * PI * f * t + sign * phase)) + offset
+
+
+@ti.func
+def weaving_rates(t, f, amp, phase, K):
+    """Exact dphi/dt and d2phi/dt2 of Eq. 3-4."""
+    w0 = 2.0 * PI * f
+    chi = w0 * t + phase
+    A = amp / ti.asin(K)
+    q = 1.0 - K * K * ti.sin(chi) ** 2
+    return A * K * w0 * ti.cos(chi) / ti.sqrt(q), A * K * w0 * w0 * (K * K - 1.0) * ti.sin(chi) / (q * ti.sqrt(q))
+
+
+@ti.func
+def flapping_rates(t, f, amp, phase, N):
+    w = 2.0 * PI * N * f
+    x = w * t + phase
+    return -amp * w * ti.sin(x), -amp * w * w * ti.cos(x)
+
+
+@ti.func
+def pitching_rates(t, f, amp, phase, C_eta, sign):
+    w0 = 2.0 * PI * f
+    chi = w0 * t + sign * phase
+    B = amp / ti.tanh(C_eta)
+    z = C_eta * ti.sin(chi)
+    sech2 = 1.0 - ti.tanh(z) ** 2
+    rate = B * C_eta * w0 * ti.cos(chi) * sech2
+    accel = B * C_eta * w0 * w0 * (-ti.sin(chi) * sech2 - 2.0 * C_eta * ti.cos(chi) ** 2 * sech2 * ti.tanh(z))
+    return rate, accel
+
+
+# ---------------------------------------------------------------- frames (3.1.3)
+@ti.func
+def rotation_beta(b):
+    c, s = ti.cos(b), ti.sin(b)
+    return ti.Matrix([[1.0, 0.0, 0.0], [0.0, c, s], [0.0, -s, c]])
+
+
+@ti.func
+def rotation_theta(th):
+    c, s = ti.cos(th), ti.sin(th)
+    return ti.Matrix([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
+
+
+@ti.func
+def rotation_phi(ph):
+    c, s = ti.cos(ph), ti.sin(ph)
+    return ti.Matrix([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+@ti.func
+def stroke_to_wing(phi, theta, frame_order):
+    """T of docs/MODEL.md section 4: eq_3_21 -> R_theta(-theta) R_phi, printed -> R_phi R_theta."""
+    T = rotation_theta(-theta) @ rotation_phi(phi)
+    if frame_order == 1:
+        T = rotation_phi(phi) @ rotation_theta(theta)
+    return T
+
+
+@ti.func
+def span_direction(phi, theta, beta, frame_order):
+    """Unit span vector e_hat in the earth frame: first row of Q = T R_beta."""
+    Q = stroke_to_wing(phi, theta, frame_order) @ rotation_beta(beta)
+    return ti.Vector([Q[0, 0], Q[0, 1], Q[0, 2]])
+
+
+@ti.func
+def wing_angular_velocity(phi, theta, dphi, dtheta, frame_order):
+    """omega in the stroke-plane frame (skew(omega) = T_dot^T T)."""
+    w = ti.Vector([dtheta * ti.sin(phi), -dtheta * ti.cos(phi), dphi])
+    if frame_order == 1:
+        w = ti.Vector([dphi * ti.sin(theta), dtheta, dphi * ti.cos(theta)])
+    return w
+
+
+@ti.func
+def wing_angular_acceleration(phi, theta, dphi, dtheta, ddphi, ddtheta, frame_order):
+    w = ti.Vector([ddtheta * ti.sin(phi) + dtheta * dphi * ti.cos(phi),
+                   -ddtheta * ti.cos(phi) + dtheta * dphi * ti.sin(phi), ddphi])
+    if frame_order == 1:
+        w = ti.Vector([ddphi * ti.sin(theta) + dphi * dtheta * ti.cos(theta), ddtheta,
+                       ddphi * ti.cos(theta) - dphi * dtheta * ti.sin(theta)])
+    return w
+
+
+@ti.func
+def wrap_half_pi(x):
+    """Map an angle into [-pi/2, pi/2) (alpha is defined modulo pi)."""
+    return x - PI * ti.floor(x / PI + 0.5)
+
+
+@ti.func
+def angle_of_attack(u, v, eta, w_y, w_z, mode):
+    # Eq. 3-28: velocity reading (default) or printed alpha = eta - psi
+    alpha = wrap_half_pi(ti.atan2(v, u))
+    if mode == 1:
+        alpha = wrap_half_pi(eta - ti.atan2(w_z, w_y))
+    return alpha
+
+
+@ti.func
+def drag_coefficient(alpha, cd0, cd90):
+    # Eq. 3-34
+    return cd0 * ti.cos(alpha) ** 2 + cd90 * ti.sin(alpha) ** 2
+
+
+@ti.func
+def tip_loss(r_hat, psi, n_wing):
+    # Eqs. 3-37, 3-38 with |sin psi_t|
+    psi_t = ti.atan2(r_hat * ti.tan(psi), 1.0)
+    return 2.0 / PI * ti.acos(ti.exp(-0.5 * n_wing * (1.0 - r_hat) / ti.abs(ti.sin(psi_t))))
+
+
+# ---------------------------------------------------------------- induced flow (3.2.1, 3.2.3)
+@ti.func
+def solve_induction(v_y, v_z, c_eta, s_eta, eta, r_hat, sigma, C_t, cd0, cd90, n_wing, tol, floor,
+                    a_start, a_max, max_iterations, with_tip_loss, alpha_mode):
+    """Fixed-point iteration of 3.2.3 for one element-step. Returns a, a', iterations, flags."""
+    a = a_start
+    ap = a_start
+    iterations = 0
+    converged = 0
+    limited = 0
+    degenerate = 0
+    s = 1.0
+    if v_y < 0.0:
+        s = -1.0
+    for _ in range(max_iterations):
+        iterations += 1
+        w_y = v_y * (1.0 - ap)  # Eq. 3-29
+        w_z = v_z * (1.0 + a)
+        psi = ti.atan2(w_z, ti.abs(w_y))
+        u = c_eta * w_y - s_eta * w_z
+        v = s_eta * w_y + c_eta * w_z
+        alpha = angle_of_attack(u, v, eta, w_y, w_z, alpha_mode)
+        C_L = -s * C_t * ti.sin(2.0 * alpha)  # Eq. 3-33
+        C_D = drag_coefficient(alpha, cd0, cd90)  # Eq. 3-34
+        sp, cp = ti.sin(psi), ti.cos(psi)
+        C_y = C_L * sp + C_D * cp  # Eq. 3-32
+        C_z = C_L * cp - C_D * sp
+        a_new = 0.0
+        ap_new = 0.0
+        limited = 0
+        if ti.abs(sp) < 1e-12 or ti.abs(cp) < 1e-12:
+            degenerate = 1  # no through-flow: momentum relations are 0/0
+        else:
+            F_m = 1.0
+            if with_tip_loss == 1:
+                F_m = tip_loss(r_hat, psi, n_wing)
+            K_a = C_z / (4.0 * sp * sp)  # Eq. 3-41
+            K_ap = C_y / (4.0 * cp * sp)
+            a_raw = ti.math.inf
+            den = F_m - sigma * K_a
+            if den > 0.0:
+                a_raw = sigma * K_a / den  # Eq. 3-39
+            ap_raw = ti.math.inf
+            den_p = F_m + sigma * K_ap
+            if den_p > 0.0:
+                ap_raw = sigma * K_ap / den_p  # Eq. 3-40
+            a_new = ti.min(ti.max(a_raw, 0.0), a_max)  # limiter, step 7 of 3.2.3
+            ap_new = ti.min(ti.max(ap_raw, 0.0), a_max)
+            if a_new != a_raw or ap_new != ap_raw:
+                limited = 1
+        done = 0
+        if degenerate == 1 or (ti.abs(a_new - a) <= tol * ti.max(ti.abs(a), floor)
+                               and ti.abs(ap_new - ap) <= tol * ti.max(ti.abs(ap), floor)):
+            done = 1
+        a = a_new
+        ap = ap_new
+        if done == 1:
+            converged = 1
+            break
+    return a, ap, iterations, converged, limited, degenerate
+
+
+# ---------------------------------------------------------------- the swarm kernel
+@ti.kernel
+def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.types.ndarray(),
+                   mass_per_span: ti.types.ndarray(), dr: ti.f64, n_time: ti.i32,
+                   consts: ti.types.ndarray(), opts: ti.types.ndarray(),
+                   steps: ti.types.ndarray(), history: ti.types.ndarray()):
+    n_particles = params.shape[0]
+    n_span = r.shape[0]
+    for idx in range(n_particles * n_time):  # parallel over (particle x time step)
+        p = idx // n_time
+        i = idx % n_time
+        f = params[p, 0]
+        beta = params[p, 1]
+        phi_m, theta_m, eta_m = params[p, 2], params[p, 3], params[p, 4]
+        phi_0, theta_0, eta_0 = params[p, 5], params[p, 6], params[p, 7]
+        ph_phi, ph_theta, ph_eta = params[p, 8], params[p, 9], params[p, 10]
+        K, N, C_eta = params[p, 11], params[p, 12], params[p, 13]
+        frame = opts[O_FRAME]
+        psign = 1.0 * opts[O_PITCHSIGN]
+        dt = 1.0 / (f * (n_time - 1))
+        t = i * dt
+        # --- angles and their rates: finite differences (Eqs. 3-9..3-11) or exact
+        ia, ib, ic = i - 1, i, i + 1
+        if i == 0:
+            ia, ib, ic = 0, 1, 2
+        elif i == n_time - 1:
+            ia, ib, ic = n_time - 3, n_time - 2, n_time - 1
+        ta, tb, tc = ia * dt, ib * dt, ic * dt
+        phi = weaving_angle(t, f, phi_m, phi_0, ph_phi, K)
+        theta = flapping_angle(t, f, theta_m, theta_0, ph_theta, N)
+        eta = pitching_angle(t, f, eta_m, eta_0, ph_eta, C_eta, psign)
+        e_hat = span_direction(phi, theta, beta, frame)
+        dphi, dtheta, deta, ddeta = 0.0, 0.0, 0.0, 0.0
+        de = ti.Vector([0.0, 0.0, 0.0])
+        dde = ti.Vector([0.0, 0.0, 0.0])
+        if opts[O_DERIV] == 0:
+            phi_a = weaving_angle(ta, f, phi_m, phi_0, ph_phi, K)
+            phi_b = weaving_angle(tb, f, phi_m, phi_0, ph_phi, K)
+            phi_c = weaving_angle(tc, f, phi_m, phi_0, ph_phi, K)
+            th_a = flapping_angle(ta, f, theta_m, theta_0, ph_theta, N)
+            th_b = flapping_angle(tb, f, theta_m, theta_0, ph_theta, N)
+            th_c = flapping_angle(tc, f, theta_m, theta_0, ph_theta, N)
+            et_a = pitching_angle(ta, f, eta_m, eta_0, ph_eta, C_eta, psign)
+            et_b = pitching_angle(tb, f, eta_m, eta_0, ph_eta, C_eta, psign)
+            et_c = pitching_angle(tc, f, eta_m, eta_0, ph_eta, C_eta, psign)
+            e_a = span_direction(phi_a, th_a, beta, frame)
+            e_b = span_direction(phi_b, th_b, beta, frame)
+            e_c = span_direction(phi_c, th_c, beta, frame)
+            if i == 0:  # Eq. 3-9
+                dphi, dtheta, deta = (phi_b - phi_a) / dt, (th_b - th_a) / dt, (et_b - et_a) / dt
+                de = (e_b - e_a) / dt
+            elif i == n_time - 1:  # Eq. 3-11
+                dphi, dtheta, deta = (phi_c - phi_b) / dt, (th_c - th_b) / dt, (et_c - et_b) / dt
+                de = (e_c - e_b) / dt
+            else:  # Eq. 3-10
+                dphi, dtheta, deta = ((phi_c - phi_a) / (2.0 * dt), (th_c - th_a) / (2.0 * dt),
+                                      (et_c - et_a) / (2.0 * dt))
+                de = (e_c - e_a) / (2.0 * dt)
+            ddeta = (et_a - 2.0 * et_b + et_c) / (dt * dt)
+            dde = (e_a - 2.0 * e_b + e_c) / (dt * dt)
+        else:
+            dphi, ddphi = weaving_rates(t, f, phi_m, ph_phi, K)
+            dtheta, ddtheta = flapping_rates(t, f, theta_m, ph_theta, N)
+            deta, ddeta = pitching_rates(t, f, eta_m, ph_eta, C_eta, psign)
+            T0 = stroke_to_wing(phi, theta, frame)
+            e_sp = ti.Vector([T0[0, 0], T0[0, 1], T0[0, 2]])
+            om = wing_angular_velocity(phi, theta, dphi, dtheta, frame)
+            om_dot = wing_angular_acceleration(phi, theta, dphi, dtheta, ddphi, ddtheta, frame)
+            Rb_T = rotation_beta(beta).transpose()
+            de = Rb_T @ om.cross(e_sp)
+            dde = Rb_T @ (om_dot.cross(e_sp) + om.cross(om.cross(e_sp)))
+        T = stroke_to_wing(phi, theta, frame)
+        Rb = rotation_beta(beta)
+        Q = T @ Rb  # earth -> wing (phi) frame
+        e_sp = ti.Vector([T[0, 0], T[0, 1], T[0, 2]])
+        omega = wing_angular_velocity(phi, theta, dphi, dtheta, frame)
+        direction = -1.0
+        if opts[O_DIRECTION] == 1:
+            direction = 1.0
+        flight_velocity = ti.Vector([0.0, direction * consts[C_SPEED], 0.0])  # Eq. 3-12
+        q_de = Q @ de  # flapping velocity per unit radius, wing frame
+        q_dde = Q @ dde
+        q_vf = Q @ flight_velocity
+        c_eta, s_eta = ti.cos(eta), ti.sin(eta)
+        rho = consts[C_RHO]
+        C_t, C_r = consts[C_CT], consts[C_CR]
+        cd0, cd90 = consts[C_CD0], consts[C_CD90]
+        b_t = consts[C_THICK]
+        visc_rate = consts[C_MU1] * f + consts[C_MU2] * ti.abs(deta)
+        R = consts[C_SPAN]
+        n_wing = consts[C_NWING]
+        tol, floor, a_start, a_max = consts[C_TOL], consts[C_FLOOR], consts[C_A0], consts[C_ALIM]
+        max_iterations, with_tip_loss, alpha_mode = opts[O_MAXIT], opts[O_TIPLOSS], opts[O_ALPHA]
+        # --- span integrals, accumulated in registers (wing frame)
+        F_aero = ti.Vector([0.0, 0.0, 0.0])
+        G_aero = ti.Vector([0.0, 0.0, 0.0])  # sum of r * F
+        F_iner = ti.Vector([0.0, 0.0, 0.0])
+        G_iner = ti.Vector([0.0, 0.0, 0.0])
+        torque = 0.0
+        n_iter, max_iter, n_notconv, n_limited, n_degen = 0, 0, 0, 0, 0
+        for k in range(n_span):
+            rk = r[k]
+            c = chord[k]
+            Vw = rk * q_de + q_vf
+            v_y, v_z = Vw[1], Vw[2]
+            a, ap = 0.0, 0.0
+            if opts[O_INDUCED] == 1:
+                sigma = n_wing * c / (2.0 * PI * rk)  # Eq. 3-42
+                a, ap, it, conv, lim, deg = solve_induction(
+                    v_y, v_z, c_eta, s_eta, eta, rk / R, sigma, C_t, cd0, cd90, n_wing, tol, floor,
+                    a_start, a_max, max_iterations, with_tip_loss, alpha_mode)
+                n_iter += it
+                max_iter = ti.max(max_iter, it)
+                n_notconv += 1 - conv
+                n_limited += lim
+                n_degen += deg
+            w_y = v_y * (1.0 - ap)
+            w_z = v_z * (1.0 + a)
+            u = c_eta * w_y - s_eta * w_z  # blade frame, V_eta = R_eta V_phi
+            v = s_eta * w_y + c_eta * w_z
+            alpha = angle_of_attack(u, v, eta, w_y, w_z, opts[O_ALPHA])
+            speed = ti.sqrt(u * u + v * v)
+            C_D = drag_coefficient(alpha, cd0, cd90)
+            gamma = -0.5 * C_t * speed * ti.sin(2.0 * alpha) * c + 0.5 * C_r * deta * c * c  # Eq. 3-17
+            m11 = 0.25 * PI * rho * b_t * b_t  # Eq. 3-18
+            m22 = 0.25 * PI * rho * c * c
+            I_a = PI * rho * (c * c + b_t * b_t) ** 2 / 128.0
+            acc_y = rk * q_dde[1]
+            acc_z = rk * q_dde[2]
+            a_u = c_eta * acc_y - s_eta * acc_z
+            a_v = s_eta * acc_y + c_eta * acc_z
+            drag = 0.5 * rho * c * C_D * speed
+            F_y = -rho * v * gamma + (m22 * v * deta - m11 * a_u) - drag * u  # Eqs. 3-13, 3-14, 3-16
+            F_z = rho * u * gamma + (m11 * u * deta - m22 * a_v) - drag * v
+            Fw = ti.Vector([0.0, c_eta * F_y + s_eta * F_z, -s_eta * F_y + c_eta * F_z]) * dr  # R_eta^T
+            F_aero += Fw
+            G_aero += rk * Fw
+            torque += ((m11 - m22) * u * v - I_a * ddeta - PI / 16.0 * rho * c ** 4 * visc_rate * deta) * dr  # Eq. 3-22
+            m_el = mass_per_span[k]
+            Fi = ti.Vector([0.0, 0.0, 0.0])
+            if opts[O_INERTIA] == 0:  # Eq. 3-15 with flapping-only velocities
+                fy, fz = rk * q_de[1], rk * q_de[2]
+                u_f = c_eta * fy - s_eta * fz
+                v_f = s_eta * fy + c_eta * fz
+                Fi_y = m_el * v_f * deta
+                Fi_z = -m_el * u_f * deta
+                Fi = ti.Vector([0.0, c_eta * Fi_y + s_eta * Fi_z, -s_eta * Fi_y + c_eta * Fi_z]) * dr
+            else:  # d'Alembert: -m a (already in the wing frame)
+                Fi = -m_el * rk * q_dde * dr
+            F_iner += Fi
+            G_iner += rk * Fi
+            if opts[O_HISTORY] == 1 and p == 0 and k == opts[O_K75]:
+                history[i, H_ALPHA] = alpha
+                history[i, H_WREL] = speed
+                history[i, H_A] = a
+                history[i, H_AP] = ap
+        # --- back to the stroke plane and earth; moments about the root (Eq. 3-21)
+        T_t = T.transpose()
+        Fe_aero = Rb.transpose() @ (T_t @ F_aero)
+        Fe_iner = Rb.transpose() @ (T_t @ F_iner)
+        M_aero = e_sp.cross(T_t @ G_aero)
+        M_iner = e_sp.cross(T_t @ G_iner)
+        weight = consts[C_BODY_MASS] * consts[C_GRAVITY]
+        P_aero = 0.0
+        P_iner = 0.0
+        if opts[O_PAIRING] == 0:  # Eq. 3-23, 3-24 as printed: M_x.Om_eta + M_y.Om_theta + M_z.Om_phi
+            rates = ti.Vector([deta, dtheta, dphi])
+            M_aero[0] -= torque
+            P_aero = -n_wing * M_aero.dot(rates)
+            P_iner = -n_wing * M_iner.dot(rates)
+        else:  # exact rigid-body power
+            omega_wing = omega - deta * e_sp
+            P_aero = -n_wing * (M_aero - torque * e_sp).dot(omega_wing)
+            P_iner = -n_wing * M_iner.dot(omega_wing)
+        steps[p, i, S_LIFT] = n_wing * (Fe_aero[2] + Fe_iner[2]) / weight  # Eq. 3-20
+        steps[p, i, S_THRUST] = n_wing * direction * (Fe_aero[1] + Fe_iner[1]) / weight
+        steps[p, i, S_PAERO] = P_aero / consts[C_BODY_MASS]
+        steps[p, i, S_PINER] = P_iner / consts[C_BODY_MASS]
+        steps[p, i, S_FZAERO] = n_wing * Fe_aero[2]
+        steps[p, i, S_FYAERO] = n_wing * ti.abs(Fe_aero[1])
+        steps[p, i, S_UREF] = consts[C_R2] * de.norm()
+        steps[p, i, S_ITER] = n_iter
+        steps[p, i, S_MAXIT] = max_iter
+        steps[p, i, S_NOTCONV] = n_notconv
+        steps[p, i, S_LIMITED] = n_limited
+        steps[p, i, S_DEGEN] = n_degen
+        if opts[O_HISTORY] == 1 and p == 0:
+            history[i, H_TIPX] = e_hat[0]
+            history[i, H_TIPY] = e_hat[1]
+            history[i, H_TIPZ] = e_hat[2]
+
+
+# reduced channels
+R_LIFT, R_THRUST, R_PAERO, R_PINER, R_FZAERO, R_FYAERO, R_UREF = range(7)
+R_ITER, R_MAXIT, R_NOTCONV, R_LIMITED, R_DEGEN = range(7, 12)
+N_REDUCED = 12
+
+
+@ti.kernel
+def reduce_cycle(steps: ti.types.ndarray(), positive_part: ti.i32, out: ti.types.ndarray()):
+    """Trapezoidal cycle means (docs/MODEL.md section 11), in a fixed order per particle."""
+    n_particles = steps.shape[0]
+    n_time = steps.shape[1]
+    for p in range(n_particles):
+        acc = ti.Vector([0.0] * 7)
+        n_iter, n_nc, n_lim, n_deg = 0.0, 0.0, 0.0, 0.0
+        max_it = 0.0
+        for i in range(n_time):
+            w = 1.0
+            if i == 0 or i == n_time - 1:
+                w = 0.5
+            for ch in ti.static(range(7)):
+                x = steps[p, i, ch]
+                if ti.static(ch == S_PAERO or ch == S_PINER):
+                    if positive_part == 1:
+                        x = ti.max(x, 0.0)
+                    else:
+                        x = ti.abs(x)
+                acc[ch] += w * x
+            n_iter += steps[p, i, S_ITER]
+            n_nc += steps[p, i, S_NOTCONV]
+            n_lim += steps[p, i, S_LIMITED]
+            n_deg += steps[p, i, S_DEGEN]
+            max_it = ti.max(max_it, steps[p, i, S_MAXIT])
+        for ch in ti.static(range(7)):
+            out[p, ch] = acc[ch] / (n_time - 1)
+        out[p, R_ITER] = n_iter
+        out[p, R_MAXIT] = max_it
+        out[p, R_NOTCONV] = n_nc
+        out[p, R_LIMITED] = n_lim
+        out[p, R_DEGEN] = n_deg

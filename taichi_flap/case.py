@@ -1,0 +1,330 @@
+"""Case files: YAML -> validated, typed objects (SI inside). Every error names the file, the key
+and what is allowed, and is raised as `CaseError` (the CLI prints it without a traceback)."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+import math
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from . import model
+
+
+class CaseError(Exception):
+    """A problem with a case file: `str(err)` is the one-line message for the user."""
+
+    def __init__(self, path, key, message):
+        self.path, self.key = str(path), key
+        where = f"{self.path}: " + (f"key '{key}': " if key else "")
+        super().__init__(where + message)
+
+
+# ---------------------------------------------------------------------------------------------
+# Key specifications: name -> (kind, default, check, help). kind: "float", "int", "bool", "str".
+# A default of REQUIRED means the key must be present.
+REQUIRED = object()
+
+
+def _positive(x):
+    return x > 0, "must be > 0"
+
+
+def _non_negative(x):
+    return x >= 0, "must be >= 0"
+
+
+def _any(x):
+    return math.isfinite(x) if isinstance(x, float) else True, "must be finite"
+
+
+def _range(lo, hi, lo_open=False, hi_open=False):
+    def check(x):
+        ok = (x > lo if lo_open else x >= lo) and (x < hi if hi_open else x <= hi)
+        return ok, f"must be in {'(' if lo_open else '['}{lo}, {hi}{')' if hi_open else ']'}"
+    return check
+
+
+def _choice(*values):
+    def check(x):
+        return x in values, "must be one of " + ", ".join(repr(v) for v in values)
+    return check
+
+
+KINEMATICS_KEYS = {  # key -> (parameter index, unit factor to SI, check)
+    "frequency_hz": (0, 1.0, _positive),
+    "stroke_plane_angle_deg": (1, math.pi / 180, _range(-90, 90)),
+    "weaving_amplitude_deg": (2, math.pi / 180, _range(0, 90)),
+    "flapping_amplitude_deg": (3, math.pi / 180, _range(0, 90)),
+    "pitching_amplitude_deg": (4, math.pi / 180, _range(0, 180)),
+    "weaving_offset_deg": (5, math.pi / 180, _range(-90, 90)),
+    "flapping_offset_deg": (6, math.pi / 180, _range(-90, 90)),
+    "pitching_offset_deg": (7, math.pi / 180, _range(-180, 180)),
+    "weaving_phase_deg": (8, math.pi / 180, _range(-360, 360)),
+    "flapping_phase_deg": (9, math.pi / 180, _range(-360, 360)),
+    "pitching_phase_deg": (10, math.pi / 180, _range(-360, 360)),
+    "weaving_shape_K": (11, 1.0, _range(0, 1, lo_open=True)),
+    "flapping_multiplier_N": (12, 1.0, _choice(1, 2)),
+    "pitching_shape_C_eta": (13, 1.0, _positive),
+}
+
+WING_KEYS = {
+    "span_mm": ("float", REQUIRED, _positive),
+    "mean_chord_mm": ("float", REQUIRED, _positive),
+    "mass_mg": ("float", REQUIRED, _non_negative),
+    "thickness_mm": ("float", 0.1, _non_negative),
+    "shape": ("str", "tear_drop", _choice(*model.SHAPES)),
+    "real_wing_scaling": ("str", "mean_chord", _choice("mean_chord", "span")),
+    "chord_table": ("table", None, None),
+    "drag_coefficient_0": ("float", 0.07, _non_negative),
+    "drag_coefficient_90": ("float", 3.06, _non_negative),
+    "rotational_coefficient": ("float", math.pi, _any),
+    "translational_coefficient": ("float", None, _positive),
+    "viscous_torque_mu1": ("float", 0.2, _non_negative),
+    "viscous_torque_mu2": ("float", 0.2, _non_negative),
+}
+
+MODEL_KEYS = {
+    "induced_flow": ("bool", True, None),
+    "tip_loss": ("bool", True, None),
+    **{k: ("str" if k != "pitch_phase_sign" else "int", v[0], _choice(*v)) for k, v in model.OPTION_CHOICES.items()},
+}
+INDUCTION_KEYS = {
+    "max_iterations": ("int", 50, _range(1, 10000)),
+    "tolerance": ("float", 1e-3, _positive),
+    "tolerance_floor": ("float", 1e-2, _positive),
+    "initial": ("float", 0.01, _range(0, 1)),
+    "limit": ("float", 0.7, _range(0, 1, lo_open=True, hi_open=True)),
+}
+RESOLUTION_KEYS = {
+    "span_elements": ("int", 100, _range(1, 100000)),
+    "time_steps": ("int", 1000, _range(3, 1000000)),
+}
+ENGINE_KEYS = {
+    "arch": ("str", "cpu", _choice("cpu", "gpu")),
+    "precision": ("str", "f64", _choice("f64", "f32")),
+    "threads": ("int", None, _range(1, 1024)),
+}
+TOP_KEYS = ("name", "description", "insect", "flight", "kinematics", "model", "resolution", "engine",
+            "compare_shapes")
+
+
+@dataclass(frozen=True)
+class EngineSettings:
+    arch: str = "cpu"
+    precision: str = "f64"
+    threads: int | None = None
+
+
+@dataclass(frozen=True)
+class Case:
+    """A validated case: what to evaluate, with which model settings and resolution."""
+
+    name: str
+    path: str
+    insect: model.Insect
+    flight: model.FlightCondition
+    parameters: np.ndarray  # (14,) SI
+    options: model.ModelOptions
+    resolution: model.Resolution
+    engine: EngineSettings
+    description: str = ""
+    compare_shapes: tuple = ()
+    raw: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def with_wing(self, **changes) -> "Case":
+        wing = replace(self.insect.wing, **changes)
+        return replace(self, insect=replace(self.insect, wing=wing))
+
+    def with_options(self, **changes) -> "Case":
+        return replace(self, options=replace(self.options, **changes))
+
+
+# ---------------------------------------------------------------------------------------------
+def _typed(path, key, value, kind):
+    if kind == "float":
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise CaseError(path, key, f"must be a number, got {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise CaseError(path, key, f"must be finite, got {value!r}")
+        return value
+    if kind == "int":
+        if isinstance(value, bool) or not (isinstance(value, int) or (isinstance(value, float) and value.is_integer())):
+            raise CaseError(path, key, f"must be an integer, got {value!r}")
+        return int(value)
+    if kind == "bool":
+        if not isinstance(value, bool):
+            raise CaseError(path, key, f"must be true or false, got {value!r}")
+        return value
+    if kind == "str":
+        if not isinstance(value, str):
+            raise CaseError(path, key, f"must be a string, got {value!r}")
+        return value
+    raise AssertionError(kind)
+
+
+def _section(path, data, prefix, specs):
+    """Validate one mapping against its key specs; returns {key: value} with defaults filled."""
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise CaseError(path, prefix, f"must be a mapping of keys, got {type(data).__name__}")
+    unknown = sorted(set(map(str, data)) - set(specs))
+    if unknown:
+        raise CaseError(path, f"{prefix}.{unknown[0]}",
+                        "unknown key; allowed keys here: " + ", ".join(sorted(specs)))
+    out = {}
+    for key, (kind, default, check) in specs.items():
+        full = f"{prefix}.{key}"
+        if key not in data or data[key] is None:
+            if default is REQUIRED:
+                raise CaseError(path, full, "missing (required)")
+            out[key] = default
+            continue
+        if kind == "table":
+            out[key] = _chord_table(path, full, data[key])
+            continue
+        value = _typed(path, full, data[key], kind)
+        if check is not None:
+            ok, msg = check(value)
+            if not ok:
+                raise CaseError(path, full, f"{msg}, got {data[key]!r}")
+        out[key] = value
+    return out
+
+
+def _chord_table(path, key, data):
+    if not isinstance(data, dict) or set(data) != {"span", "chord"}:
+        raise CaseError(path, key, "must be a mapping with lists 'span' (r/R) and 'chord' (c/R)")
+    try:
+        span = np.asarray(data["span"], dtype=float)
+        chord = np.asarray(data["chord"], dtype=float)
+    except (TypeError, ValueError):
+        raise CaseError(path, key, "'span' and 'chord' must be lists of numbers") from None
+    if span.ndim != 1 or span.shape != chord.shape or span.size < 2:
+        raise CaseError(path, key, "'span' and 'chord' must be lists of the same length (at least 2)")
+    if not (np.all(np.isfinite(span)) and np.all(np.isfinite(chord))):
+        raise CaseError(path, key, "values must be finite")
+    if np.any(np.diff(span) <= 0) or span[0] < 0 or span[-1] > 1:
+        raise CaseError(path, key, "'span' must be strictly increasing within [0, 1]")
+    if np.any(chord < 0):
+        raise CaseError(path, key, "'chord' must be >= 0")
+    if not np.any(chord > 0):
+        raise CaseError(path, key, "'chord' must not be all zero")
+    return tuple(span.tolist()), tuple(chord.tolist())
+
+
+def wing_from_mapping(path, data, prefix) -> model.Wing:
+    w = _section(path, data, prefix, WING_KEYS)
+    table = w.pop("chord_table")
+    if w["shape"] == "table" and table is None:
+        raise CaseError(path, f"{prefix}.chord_table", "missing (required when shape is 'table')")
+    if w["shape"] != "table" and table is not None:
+        raise CaseError(path, f"{prefix}.chord_table", "only allowed when shape is 'table'")
+    return model.Wing(
+        span=w["span_mm"] * 1e-3, mean_chord=w["mean_chord_mm"] * 1e-3, mass=w["mass_mg"] * 1e-6,
+        thickness=w["thickness_mm"] * 1e-3, shape=w["shape"],
+        chord_table_span=table[0] if table else (), chord_table_chord=table[1] if table else (),
+        real_wing_scaling=w["real_wing_scaling"], drag_coefficient_0=w["drag_coefficient_0"],
+        drag_coefficient_90=w["drag_coefficient_90"], rotational_coefficient=w["rotational_coefficient"],
+        translational_coefficient=w["translational_coefficient"],
+        viscous_torque_mu1=w["viscous_torque_mu1"], viscous_torque_mu2=w["viscous_torque_mu2"])
+
+
+def kinematics_from_mapping(path, data, prefix="kinematics") -> np.ndarray:
+    if not isinstance(data, dict):
+        raise CaseError(path, prefix, "must be a mapping of the 14 kinematic parameters")
+    unknown = sorted(set(map(str, data)) - set(KINEMATICS_KEYS))
+    if unknown:
+        raise CaseError(path, f"{prefix}.{unknown[0]}",
+                        "unknown key; allowed keys here: " + ", ".join(KINEMATICS_KEYS))
+    params = np.zeros(model.N_PARAMETERS)
+    for key, (index, factor, check) in KINEMATICS_KEYS.items():
+        full = f"{prefix}.{key}"
+        if key not in data or data[key] is None:
+            raise CaseError(path, full, "missing (required)")
+        value = _typed(path, full, data[key], "int" if key == "flapping_multiplier_N" else "float")
+        ok, msg = check(value)
+        if not ok:
+            raise CaseError(path, full, f"{msg}, got {data[key]!r}")
+        params[index] = value * factor
+    return params
+
+
+def options_from_mapping(path, data, prefix="model") -> model.ModelOptions:
+    data = dict(data or {}) if isinstance(data, dict) or data is None else data
+    if not isinstance(data, dict):
+        raise CaseError(path, prefix, "must be a mapping")
+    induction = data.pop("induction", None)
+    opts = _section(path, data, prefix, MODEL_KEYS)
+    ind = _section(path, induction, f"{prefix}.induction", INDUCTION_KEYS)
+    return model.ModelOptions(**opts, induction=model.InductionSettings(**ind))
+
+
+def parameters_to_case_units(params) -> dict:
+    """The 14 parameters in the units of a case file (degrees, Hz)."""
+    out = {}
+    for key, (index, factor, _) in KINEMATICS_KEYS.items():
+        value = float(params[index]) / factor
+        out[key] = int(round(value)) if key == "flapping_multiplier_N" else value
+    return out
+
+
+def read_yaml(path) -> dict:
+    path = Path(path)
+    if not path.is_file():
+        raise CaseError(path, None, "file not found" if not path.exists() else "not a regular file")
+    try:
+        with open(path, encoding="utf-8") as fh:
+            data = yaml.safe_load(fh)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise CaseError(path, None, f"malformed YAML{where}: {problem}") from None
+    except UnicodeDecodeError:
+        raise CaseError(path, None, "not a UTF-8 text file") from None
+    if not isinstance(data, dict):
+        raise CaseError(path, None, "the top level must be a mapping of keys (name, insect, kinematics, ...)")
+    return data
+
+
+def load_case(path) -> Case:
+    data = read_yaml(path)
+    unknown = sorted(set(map(str, data)) - set(TOP_KEYS))
+    if unknown:
+        raise CaseError(path, unknown[0], "unknown key; allowed top-level keys: " + ", ".join(TOP_KEYS))
+    for key in ("insect", "kinematics"):
+        if key not in data:
+            raise CaseError(path, key, "missing (required)")
+    name = data.get("name", Path(path).stem)
+    if not isinstance(name, str) or not name:
+        raise CaseError(path, "name", "must be a non-empty string")
+    insect_data = data["insect"]
+    if not isinstance(insect_data, dict):
+        raise CaseError(path, "insect", "must be a mapping with body_mass_mg and wing")
+    unknown = sorted(set(map(str, insect_data)) - {"body_mass_mg", "wing"})
+    if unknown:
+        raise CaseError(path, f"insect.{unknown[0]}", "unknown key; allowed keys here: body_mass_mg, wing")
+    if "body_mass_mg" not in insect_data:
+        raise CaseError(path, "insect.body_mass_mg", "missing (required)")
+    body_mass = _typed(path, "insect.body_mass_mg", insect_data["body_mass_mg"], "float")
+    if body_mass <= 0:
+        raise CaseError(path, "insect.body_mass_mg", f"must be > 0, got {insect_data['body_mass_mg']!r}")
+    if "wing" not in insect_data:
+        raise CaseError(path, "insect.wing", "missing (required)")
+    wing = wing_from_mapping(path, insect_data["wing"], "insect.wing")
+    flight = _section(path, data.get("flight"), "flight", {"speed_m_s": ("float", 0.0, _range(0, 100))})
+    params = kinematics_from_mapping(path, data["kinematics"])
+    options = options_from_mapping(path, data.get("model"))
+    res = _section(path, data.get("resolution"), "resolution", RESOLUTION_KEYS)
+    eng = _section(path, data.get("engine"), "engine", ENGINE_KEYS)
+    shapes = data.get("compare_shapes") or []
+    if not isinstance(shapes, list) or any(s not in model.SHAPES[:2] for s in shapes):
+        raise CaseError(path, "compare_shapes", "must be a list of shapes from: tear_drop, hawkmoth_real")
+    return Case(name=name, path=str(path), insect=model.Insect(body_mass=body_mass * 1e-6, wing=wing),
+                flight=model.FlightCondition(speed=flight["speed_m_s"]), parameters=params,
+                options=options, resolution=model.Resolution(**res), engine=EngineSettings(**eng),
+                description=str(data.get("description", "")).strip(), compare_shapes=tuple(shapes), raw=data)

@@ -1,0 +1,106 @@
+"""Command line: `python -m taichi_flap CASE.yaml [--out DIR]`, `validate`, `bench`.
+
+Errors in the input (case files, options) print one line naming the file and the key, and exit 2.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .case import CaseError, load_case
+
+SUBCOMMANDS = ("validate", "bench")
+
+
+def _engine_for(settings):
+    from .engine import Engine
+
+    return Engine(arch=settings.arch, precision=settings.precision, threads=settings.threads)
+
+
+def _print_summary(summary, out_dir):
+    p = summary["power_to_weight_W_per_kg"]
+    ind = summary["induction"]
+    other = summary.get("without_induced_flow") or summary.get("with_induced_flow")
+    print(f"case {summary['case']} ({'with' if summary['induced_flow'] else 'without'} induced flow)")
+    print(f"  L/W = {summary['lift_to_weight']:.4f}   T/W = {summary['thrust_to_weight']:.4f}")
+    print(f"  P/W = {p['total']:.3f} W/kg  (aero {p['aero']:.3f}, inertial {p['inertial']:.3f})")
+    print(f"  mean C_L = {summary['mean_lift_coefficient']:.3f}   mean C_D = {summary['mean_drag_coefficient']:.3f}")
+    if summary["induced_flow"]:
+        print(f"  induction: {ind['mean_iterations']:.2f} iterations per element-step on average "
+              f"(max {ind['max_iterations']}), {100 * ind['not_converged_fraction']:.2f} % not converged, "
+              f"{100 * ind['limited_fraction']:.2f} % held at a limiter")
+    op = other["power_to_weight_W_per_kg"]
+    print(f"  {'without' if summary['induced_flow'] else 'with'} induced flow: L/W = {other['lift_to_weight']:.4f}, "
+          f"P/W = {op['total']:.3f} W/kg")
+    for shape, figs in summary.get("shape_comparison", {}).items():
+        w = figs["with_induced_flow"]
+        print(f"  shape {shape}: L/W = {w['lift_to_weight']:.4f}, P/W = {w['power_to_weight_W_per_kg']['total']:.3f} W/kg"
+              " (with induced flow)")
+    print(f"  wrote {out_dir}/summary.json, history.csv and figures/ in {summary['wall_time_s']:.1f} s")
+
+
+def run_case(argv) -> int:
+    ap = argparse.ArgumentParser(prog="python -m taichi_flap",
+                                 description="Evaluate a taichi_flap case (YAML) and write a run folder.")
+    ap.add_argument("case", help="case file, e.g. cases/hawkmoth_hover_sun_du.yaml")
+    ap.add_argument("--out", help="run folder (default: runs/<case name>)")
+    ap.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    ap.add_argument("--pdf", action="store_true", help="also write each figure as PDF")
+    args = ap.parse_args(argv)
+    case = load_case(args.case)
+    out_dir = Path(args.out) if args.out else Path("runs") / case.name
+    from .evaluation import run_evaluation
+
+    summary = run_evaluation(case, out_dir, _engine_for(case.engine), figures=not args.no_figures)
+    if args.pdf and not args.no_figures:
+        from .plots import evaluation_figures
+
+        evaluation_figures(out_dir, pdf=True)
+    _print_summary(summary, out_dir)
+    return 0
+
+
+def run_validate(argv) -> int:
+    ap = argparse.ArgumentParser(prog="python -m taichi_flap validate",
+                                 description="Print our numbers beside the thesis's for the validation cases.")
+    ap.add_argument("--quick", action="store_true", help="coarse grid (20 x 200) instead of 100 x 1000")
+    ap.add_argument("--json", help="also write the rows to this JSON file")
+    args = ap.parse_args(argv)
+    from . import model
+    from .case import EngineSettings
+    from .validation import format_rows, validation_rows
+
+    res = model.Resolution(20, 200) if args.quick else None
+    rows = validation_rows(_engine_for(EngineSettings()), res)
+    print(format_rows(rows))
+    if args.json:
+        from .results import write_json
+
+        write_json(args.json, rows)
+    return 0
+
+
+def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        if argv and argv[0] == "validate":
+            return run_validate(argv[1:])
+        if argv and argv[0] == "bench":
+            from .bench import main as bench_main
+
+            return bench_main(argv[1:])
+        if not argv or argv[0] in ("-h", "--help"):
+            print(__doc__.strip())
+            print("\nusage: python -m taichi_flap CASE.yaml [--out DIR] [--no-figures] [--pdf]\n"
+                  "       python -m taichi_flap validate [--quick] [--json FILE]\n"
+                  "       python -m taichi_flap bench [--quick] [--json FILE]")
+            return 0 if argv else 2
+        return run_case(argv)
+    except CaseError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130

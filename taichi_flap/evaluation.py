@@ -1,0 +1,138 @@
+"""Evaluate a case whose kinematics are given: the figures of an evaluation run folder.
+
+Joins a Case to the Engine; writes summary.json, history.csv and figures/ through results/plots.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict
+import datetime as _dt
+import math
+from pathlib import Path
+import time
+
+import numpy as np
+
+from . import __version__, model
+from .case import Case, parameters_to_case_units
+from .results import write_csv, write_json
+
+SUMMARY_KEYS = ("lift_to_weight", "thrust_to_weight", "mean_lift_coefficient", "mean_drag_coefficient")
+
+
+def figures_of(result: dict, i: int = 0) -> dict:
+    """The summary figures of parameter set i of an engine result."""
+    out = {k: float(result[k][i]) for k in SUMMARY_KEYS}
+    out["power_to_weight_W_per_kg"] = {
+        "aero": float(result["power_aero_per_kg"][i]),
+        "inertial": float(result["power_inertial_per_kg"][i]),
+        "total": float(result["power_total_per_kg"][i]),
+    }
+    out["induction"] = {
+        "mean_iterations": float(result["induction_mean_iterations"][i]),
+        "max_iterations": int(result["induction_max_iterations"][i]),
+        "not_converged_fraction": float(result["induction_not_converged_fraction"][i]),
+        "limited_fraction": float(result["induction_limited_fraction"][i]),
+        "degenerate_fraction": float(result["induction_degenerate_fraction"][i]),
+    }
+    return out
+
+
+def insect_description(insect: model.Insect) -> dict:
+    wing = insect.wing
+    return {
+        "body_mass_kg": insect.body_mass,
+        "wing": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(wing).items()},
+        "derived": {
+            "wing_area_m2": model.wing_area(wing),
+            "aspect_ratio": model.aspect_ratio(wing),
+            "translational_coefficient_used": model.translational_coefficient(wing),
+            "radius_of_gyration_m": model.radius_of_gyration(wing),
+        },
+    }
+
+
+def settings_of(case: Case, engine) -> dict:
+    return {
+        "model": case.options.as_dict(),
+        "resolution": asdict(case.resolution),
+        "engine": {"arch_requested": case.engine.arch, "arch_used": engine.arch,
+                   "precision": engine.precision, "threads": case.engine.threads},
+        "insect": insect_description(case.insect),
+        "flight": {"speed_m_s": case.flight.speed},
+    }
+
+
+def evaluate_case(case: Case, engine, histories=True):
+    """Engine results of the case with its induced-flow setting and with induction switched off."""
+    p = case.parameters[None, :]
+    on = engine.evaluate(p, case.insect, case.flight, case.with_options(induced_flow=True).options,
+                         case.resolution, histories=histories)
+    off = engine.evaluate(p, case.insect, case.flight, case.with_options(induced_flow=False).options,
+                          case.resolution, histories=histories)
+    return on, off
+
+
+def run_evaluation(case: Case, out_dir, engine, figures=True) -> dict:
+    """Evaluate the case and write its run folder; returns the summary dict."""
+    out_dir = Path(out_dir)
+    t0 = time.perf_counter()
+    on, off = evaluate_case(case, engine)
+    primary, other = (on, off) if case.options.induced_flow else (off, on)
+    summary = {
+        "package": "taichi_flap",
+        "version": __version__,
+        "kind": "evaluation",
+        "case": case.name,
+        "case_file": case.path,
+        "description": case.description,
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        **figures_of(primary),
+        "induced_flow": bool(case.options.induced_flow),
+        ("without_induced_flow" if case.options.induced_flow else "with_induced_flow"): figures_of(other),
+        "kinematics": parameters_to_case_units(case.parameters),
+        "settings": settings_of(case, engine),
+    }
+    if case.compare_shapes:
+        comparison = {}
+        for shape in case.compare_shapes:
+            c = case.with_wing(shape=shape)
+            s_on, s_off = evaluate_case(c, engine, histories=False)
+            comparison[shape] = {"with_induced_flow": figures_of(s_on), "without_induced_flow": figures_of(s_off),
+                                 "wing_area_m2": model.wing_area(c.insect.wing)}
+        summary["shape_comparison"] = comparison
+    summary["wall_time_s"] = time.perf_counter() - t0
+    write_csv(out_dir / "history.csv", history_columns(on, off))
+    write_json(out_dir / "summary.json", summary)
+    if figures:
+        from .plots import evaluation_figures
+
+        summary_figs = evaluation_figures(out_dir)
+        summary["figures"] = [str(p.relative_to(out_dir)) for p in summary_figs]
+        write_json(out_dir / "summary.json", summary)
+    return summary
+
+
+def history_columns(on: dict, off: dict) -> dict:
+    t = on["time"][0]
+    deg = 180.0 / math.pi
+    tip = on["tip_path"][0]
+    return {
+        "time_s": t,
+        "cycle_fraction": t / t[-1],
+        "lift_to_weight": on["lift_to_weight_t"][0],
+        "lift_to_weight_no_induction": off["lift_to_weight_t"][0],
+        "thrust_to_weight": on["thrust_to_weight_t"][0],
+        "thrust_to_weight_no_induction": off["thrust_to_weight_t"][0],
+        "power_aero_W_per_kg": on["power_aero_t"][0],
+        "power_aero_no_induction_W_per_kg": off["power_aero_t"][0],
+        "power_inertial_W_per_kg": on["power_inertial_t"][0],
+        "alpha_75_deg": on["alpha_75"][0] * deg,
+        "alpha_75_no_induction_deg": off["alpha_75"][0] * deg,
+        "w_rel_75_m_s": on["w_rel_75"][0],
+        "w_rel_75_no_induction_m_s": off["w_rel_75"][0],
+        "axial_induction_75": on["axial_induction_75"][0],
+        "radial_induction_75": on["radial_induction_75"][0],
+        "tip_x": tip[:, 0],
+        "tip_y": tip[:, 1],
+        "tip_z": tip[:, 2],
+    }

@@ -1,0 +1,214 @@
+"""Insects, wing shapes and model settings of thesis Chapter 3 (data and geometry only).
+
+Everything here is plain data in SI units (radians, metres, kilograms, seconds) plus the wing
+geometry of 3.1.1. The engine (Taichi) and the NumPy reference both take these objects; the
+reference recomputes the geometry itself so that the two implementations stay independent.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, asdict
+import math
+
+import numpy as np
+
+AIR_DENSITY = 1.225  # kg/m^3 (3.1.4)
+GRAVITY = 9.81  # m/s^2 (Eq. 3-20)
+WINGS_PER_PAIR = 2  # N_wing in Eq. 3-20
+
+# Order of the 14 kinematic parameters of one wing pair (3.1.2); see docs/MODEL.md section 1.
+PARAMETER_NAMES = (
+    "frequency",  # f, Hz
+    "stroke_plane_angle",  # beta
+    "weaving_amplitude",  # phi_m
+    "flapping_amplitude",  # theta_m
+    "pitching_amplitude",  # eta_m
+    "weaving_offset",  # phi_0
+    "flapping_offset",  # theta_0
+    "pitching_offset",  # eta_0
+    "weaving_phase",  # Phi_phi
+    "flapping_phase",  # Phi_theta
+    "pitching_phase",  # Phi_eta
+    "weaving_shape_K",  # K
+    "flapping_multiplier_N",  # N
+    "pitching_shape_C_eta",  # C_eta
+)
+N_PARAMETERS = len(PARAMETER_NAMES)
+ANGLE_PARAMETERS = tuple(range(1, 11))  # indices stored in radians inside, degrees in cases
+
+# Hawk-moth real wing, Eq. 3-2 / Table 3-2: coefficients a..e (ascending powers of r_hat).
+HAWKMOTH_UPPER = (0.0558, 0.4099, 0.4396, -0.6422, 0.0)
+HAWKMOTH_LOWER = (
+    (0.37, (-0.2001, -1.9499, 7.5672, -14.2696, 15.2123)),  # r_hat < 0.37
+    (0.61, (-0.6591, 3.4988, -10.5598, 9.8870, 0.0)),  # 0.37 <= r_hat < 0.61
+    (math.inf, (-0.7647, 3.1200, -5.2961, 3.2217, 0.0)),  # r_hat >= 0.61
+)
+AREA_QUADRATURE_POINTS = 100_000
+
+SHAPES = ("tear_drop", "hawkmoth_real", "table")
+
+
+@dataclass(frozen=True)
+class Wing:
+    """One wing of a pair (Appendix A, Tables 3-1, 3-4). SI units."""
+
+    span: float  # R, m
+    mean_chord: float  # c_bar, m
+    mass: float  # m_wing, kg (one wing)
+    thickness: float = 1e-4  # b_t, m (not given in the thesis; docs/MODEL.md section 2)
+    shape: str = "tear_drop"
+    chord_table_span: tuple = ()  # r_hat, for shape "table"
+    chord_table_chord: tuple = ()  # c/R, for shape "table"
+    real_wing_scaling: str = "mean_chord"  # or "span"
+    drag_coefficient_0: float = 0.07  # C_D(0)
+    drag_coefficient_90: float = 3.06  # C_D(pi/2)
+    rotational_coefficient: float = math.pi  # C_r
+    translational_coefficient: float | None = None  # C_t; None -> Eq. 3-19
+    viscous_torque_mu1: float = 0.2  # mu_1 (Eq. 3-22)
+    viscous_torque_mu2: float = 0.2  # mu_2
+
+
+@dataclass(frozen=True)
+class InductionSettings:
+    """Fixed-point solve of 3.2.3 (docs/MODEL.md section 6)."""
+
+    max_iterations: int = 50
+    tolerance: float = 1e-3
+    tolerance_floor: float = 1e-2
+    initial: float = 0.01
+    limit: float = 0.7
+
+
+@dataclass(frozen=True)
+class ModelOptions:
+    """Every reading of the thesis that is a setting (docs/MODEL.md). Defaults first."""
+
+    induced_flow: bool = True
+    tip_loss: bool = True
+    frame_order: str = "eq_3_21"  # or "printed"
+    angle_of_attack: str = "velocity"  # or "printed"
+    flight_direction: str = "-y"  # or "+y"
+    power_pairing: str = "thesis"  # or "rigid_body"
+    negative_power: str = "abs"  # or "positive_part"
+    wing_inertia: str = "eq_3_15"  # or "dalembert"
+    pitch_phase_sign: int = 1  # or -1
+    derivatives: str = "finite_difference"  # or "analytic"
+    induction: InductionSettings = field(default_factory=InductionSettings)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+OPTION_CHOICES = {
+    "frame_order": ("eq_3_21", "printed"),
+    "angle_of_attack": ("velocity", "printed"),
+    "flight_direction": ("-y", "+y"),
+    "power_pairing": ("thesis", "rigid_body"),
+    "negative_power": ("abs", "positive_part"),
+    "wing_inertia": ("eq_3_15", "dalembert"),
+    "pitch_phase_sign": (1, -1),
+    "derivatives": ("finite_difference", "analytic"),
+}
+
+
+@dataclass(frozen=True)
+class Insect:
+    """An insect with one wing pair (hawk moth). SI units."""
+
+    body_mass: float  # m_insect, kg
+    wing: Wing
+
+
+@dataclass(frozen=True)
+class FlightCondition:
+    speed: float = 0.0  # V, m/s (Eq. 3-12)
+
+
+@dataclass(frozen=True)
+class Resolution:
+    span_elements: int = 100
+    time_steps: int = 1000
+
+
+# ----------------------------------------------------------------------------------------------
+# Geometry (3.1.1)
+
+
+def _poly(coeffs, x):
+    return sum(c * x**i for i, c in enumerate(coeffs))
+
+
+def hawkmoth_normalised_chord(r_hat):
+    """Eq. 3-2 / Table 3-2: upper minus lower edge, clipped at 0 where the edges cross."""
+    r_hat = np.asarray(r_hat, dtype=float)
+    lower = np.empty_like(r_hat)
+    done = np.zeros(r_hat.shape, dtype=bool)
+    for bound, coeffs in HAWKMOTH_LOWER:
+        sel = (~done) & (r_hat < bound)
+        lower[sel] = _poly(coeffs, r_hat[sel])
+        done |= sel
+    return np.maximum(_poly(HAWKMOTH_UPPER, r_hat) - lower, 0.0)
+
+
+def table_normalised_chord(wing: Wing, r_hat):
+    return np.interp(r_hat, np.asarray(wing.chord_table_span), np.asarray(wing.chord_table_chord))
+
+
+def _normalised_chord(wing: Wing, r_hat):
+    if wing.shape == "hawkmoth_real":
+        return hawkmoth_normalised_chord(r_hat)
+    if wing.shape == "table":
+        return table_normalised_chord(wing, r_hat)
+    raise ValueError(f"shape {wing.shape!r} has no normalised-chord function")
+
+
+def _raw_area_fraction(wing: Wing) -> float:
+    """Integral of c_hat over r_hat in [0, 1] (midpoint rule, docs/MODEL.md section 2)."""
+    x = (np.arange(AREA_QUADRATURE_POINTS) + 0.5) / AREA_QUADRATURE_POINTS
+    return float(np.mean(_normalised_chord(wing, x)))
+
+
+def chord(wing: Wing, r):
+    """Local chord c(r) in metres at radius r (m)."""
+    r = np.asarray(r, dtype=float)
+    if wing.shape == "tear_drop":  # Eq. 3-1
+        return 4.0 * wing.mean_chord / math.pi * np.sqrt(np.maximum(1.0 - (r / wing.span) ** 2, 0.0))
+    c = _normalised_chord(wing, r / wing.span) * wing.span
+    if wing.real_wing_scaling == "mean_chord":
+        c = c * (wing.mean_chord / (wing.span * _raw_area_fraction(wing)))
+    return c
+
+
+def wing_area(wing: Wing) -> float:
+    """S of one wing, m^2."""
+    if wing.shape == "tear_drop":
+        return wing.mean_chord * wing.span
+    if wing.real_wing_scaling == "mean_chord":
+        return wing.mean_chord * wing.span
+    return wing.span**2 * _raw_area_fraction(wing)
+
+
+def aspect_ratio(wing: Wing) -> float:
+    return wing.span**2 / wing_area(wing)
+
+
+def translational_coefficient(wing: Wing) -> float:
+    """C_t: the case's value, or Eq. 3-19 (extended lifting-line theory)."""
+    if wing.translational_coefficient is not None:
+        return float(wing.translational_coefficient)
+    ar = aspect_ratio(wing)
+    return math.pi * ar / (2.0 * (1.0 + math.sqrt((math.pi * ar / (2.0 * math.pi)) ** 2 + 1.0)))  # Eq. 3-19
+
+
+def span_stations(wing: Wing, n_span: int):
+    """Midpoints r_k, their width dr and chords c_k (docs/MODEL.md section 2)."""
+    dr = wing.span / n_span
+    r = (np.arange(n_span) + 0.5) * dr
+    return r, dr, chord(wing, r)
+
+
+def radius_of_gyration(wing: Wing) -> float:
+    """r_2 = sqrt(int c r^2 dr / S): midpoint rule on the area quadrature's points, S from wing_area."""
+    n = AREA_QUADRATURE_POINTS
+    r = (np.arange(n) + 0.5) / n * wing.span
+    second_moment = float(np.sum(chord(wing, r) * r**2)) * (wing.span / n)
+    return math.sqrt(second_moment / wing_area(wing))

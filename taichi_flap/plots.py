@@ -1,0 +1,107 @@
+"""Figures of a run folder, drawn only from what the run wrote (summary.json, history.csv).
+
+One style for the whole package (STYLE); angles in degrees on axes; PNG at 150 dpi (PDF on request).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .results import read_csv, read_json
+
+STYLE = {
+    "figure.figsize": (6.4, 4.0),
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "lines.linewidth": 1.6,
+    "legend.frameon": False,
+    "font.size": 10,
+}
+DPI = 150
+WITH = dict(color="C0", ls="-")
+WITHOUT = dict(color="C0", ls=":")
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plt.rcParams.update(STYLE)
+    return plt
+
+
+def _save(fig, path, pdf=False):
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    if pdf:
+        fig.savefig(path.with_suffix(".pdf"))
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return path
+
+
+def evaluation_figures(run_dir, pdf=False) -> list:
+    """L/W, power, angle of attack, induction factors and wing-tip path of an evaluation run."""
+    plt = _plt()
+    run_dir = Path(run_dir)
+    s = read_json(run_dir / "summary.json")
+    h = read_csv(run_dir / "history.csv")
+    name = s["case"]
+    x = h["cycle_fraction"]
+    fig_dir = run_dir / "figures"
+    out = []
+
+    fig, ax = plt.subplots()
+    ax.plot(x, h["lift_to_weight"], label="with induced flow", **WITH)
+    ax.plot(x, h["lift_to_weight_no_induction"], label="without induced flow", **WITHOUT)
+    ax.axhline(1.0, color="0.5", lw=0.8)
+    ax.set(xlabel="t/T (-)", ylabel="L/W (-)", title=f"{name}: lift to weight over the cycle")
+    ax.legend()
+    out.append(_save(fig, fig_dir / "lift_to_weight.png", pdf))
+
+    fig, ax = plt.subplots()
+    ax.plot(x, h["power_aero_W_per_kg"], color="C1", label="aerodynamic, with induced flow")
+    ax.plot(x, h["power_aero_no_induction_W_per_kg"], color="C1", ls=":", label="aerodynamic, without")
+    ax.plot(x, h["power_inertial_W_per_kg"], color="C2", label="inertial")
+    ax.plot(x, np.abs(h["power_aero_W_per_kg"]) + np.abs(h["power_inertial_W_per_kg"]), color="k",
+            label="total |aero| + |inertial|, with")
+    ax.set(xlabel="t/T (-)", ylabel="P/W (W/kg)", title=f"{name}: power over the cycle")
+    ax.legend(fontsize=8)
+    out.append(_save(fig, fig_dir / "power.png", pdf))
+
+    fig, ax = plt.subplots()
+    ax.plot(x, h["alpha_75_deg"], label="with induced flow", **WITH)
+    ax.plot(x, h["alpha_75_no_induction_deg"], label="without induced flow", **WITHOUT)
+    ax.set(xlabel="t/T (-)", ylabel="α at 75 % span (deg)", title=f"{name}: angle of attack")
+    ax.legend()
+    out.append(_save(fig, fig_dir / "angle_of_attack.png", pdf))
+
+    fig, ax = plt.subplots()
+    ax.plot(x, h["axial_induction_75"], label="axial a")
+    ax.plot(x, h["radial_induction_75"], label="radial a′")
+    ax.set(xlabel="t/T (-)", ylabel="induction factor at 75 % span (-)",
+           title=f"{name}: induction factors")
+    ax.legend()
+    out.append(_save(fig, fig_dir / "induction.png", pdf))
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(8.0, 4.0))
+    half = len(x) // 2
+    a1.plot(h["tip_y"][:half], h["tip_z"][:half], color="C0", label="first half-cycle")
+    a1.plot(h["tip_y"][half:], h["tip_z"][half:], color="C3", label="second half-cycle")
+    a1.plot([0], [0], "ko", ms=3)
+    a1.set(xlabel=f"y/R (-), flight towards {s['settings']['model']['flight_direction']}", ylabel="z/R (-)", title="side view", aspect="equal")
+    a1.legend(fontsize=8)
+    a2.plot(h["tip_x"], h["tip_y"], color="C0")
+    a2.plot([0], [0], "ko", ms=3)
+    a2.set(xlabel="x/R (-)", ylabel="y/R (-)", title="top view", aspect="equal")
+    fig.suptitle(f"{name}: wing-tip path relative to the wing base")
+    out.append(_save(fig, fig_dir / "tip_path.png", pdf))
+    return out
