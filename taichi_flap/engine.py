@@ -94,7 +94,7 @@ class Engine:
         consts[b.C_MU1] = wing.viscous_torque_mu1
         consts[b.C_MU2] = wing.viscous_torque_mu2
         consts[b.C_THICK] = wing.thickness
-        consts[b.C_RHO] = model.AIR_DENSITY
+        consts[b.C_RHO] = flight.air_density
         consts[b.C_SPEED] = flight.speed
         consts[b.C_BODY_MASS] = insect.body_mass
         consts[b.C_GRAVITY] = model.GRAVITY
@@ -139,14 +139,14 @@ class Engine:
                          mass_per_span.astype(self._dtype), float(dr), n_t, consts, opts, steps, history)
         reduced = np.zeros((n_p, b.N_REDUCED), dtype=self._dtype)
         b.reduce_cycle(steps, int(options.negative_power == "positive_part"), reduced)
-        return self._results(reduced, steps, history, params, insect, n_s, n_t, histories)
+        return self._results(reduced, steps, history, params, insect, flight, n_s, n_t, histories)
 
-    def _results(self, red, steps, history, params, insect, n_s, n_t, histories):
+    def _results(self, red, steps, history, params, insect, flight, n_s, n_t, histories):
         b = self._bemt
         red = red.astype(np.float64)
         area = model.wing_area(insect.wing)
         u_ref = red[:, b.R_UREF]
-        q = 0.5 * model.AIR_DENSITY * u_ref**2 * model.WINGS_PER_PAIR * area
+        q = 0.5 * flight.air_density * u_ref**2 * model.WINGS_PER_PAIR * area
         n_el = float(n_s * n_t)
         out = {
             "lift_to_weight": red[:, b.R_LIFT],

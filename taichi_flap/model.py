@@ -121,6 +121,7 @@ class Insect:
 @dataclass(frozen=True)
 class FlightCondition:
     speed: float = 0.0  # V, m/s (Eq. 3-12)
+    air_density: float = AIR_DENSITY  # rho, kg/m^3
 
 
 @dataclass(frozen=True)

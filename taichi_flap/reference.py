@@ -394,7 +394,8 @@ def _cross(a, b):
     return np.cross(a, b, axis=-1)
 
 
-def evaluate(params, insect: Insect, flight: FlightCondition, options: ModelOptions, resolution: Resolution, histories=False) -> dict:
+def evaluate(params, insect: Insect, flight: FlightCondition, options: ModelOptions, resolution: Resolution, histories=False,
+             diagnostics=False) -> dict:
     """Cycle-averaged performance of P kinematic parameter sets (docs/MODEL.md).
 
     params: (P, 14) array in SI (angles in rad, f in Hz), order of model.PARAMETER_NAMES.
@@ -422,6 +423,7 @@ def evaluate(params, insect: Insect, flight: FlightCondition, options: ModelOpti
     else:
         raise ValueError(f"unknown flight_direction {options.flight_direction!r}")
     V = float(flight.speed)
+    RHO = float(flight.air_density)  # ρ of this flight condition (shadows the module default)
 
     names = ("f", "beta", "phi_m", "theta_m", "eta_m", "phi_0", "theta_0", "eta_0",
              "Phi_phi", "Phi_theta", "Phi_eta", "K", "N", "C_eta")
@@ -607,6 +609,14 @@ def evaluate(params, insect: Insect, flight: FlightCondition, options: ModelOpti
         "induction_degenerate_fraction": ind_deg,
     }
     out = {k: np.asarray(val, dtype=np.float64).reshape(P) for k, val in out.items()}
+
+    if diagnostics:
+        # Work rate of the element forces at their own points, element by element (no moments):
+        # -N [sum_k F_sp,k . v_sp,k + tau_tot (eta_dot - omega . e_s)]; equals the rigid-body power.
+        F_el_sp = _matvec(B[:, :, None], np.stack([np.zeros(shape), Fy_aero, Fz_aero], -1)) * dr
+        v_el_sp = rr[..., None] * _matvec(Rb, de_e)[:, :, None, :]
+        work = np.sum(F_el_sp * v_el_sp, axis=(2, 3))
+        out["power_aero_work_rate_t"] = -N_WING * (work + tau_tot * (deta - np.sum(omega * e_s, -1))) / m_insect
 
     if histories:
         k75 = int(math.floor(0.75 * n_s))

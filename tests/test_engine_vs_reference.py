@@ -1,0 +1,102 @@
+"""The Taichi engine against the independent NumPy reference (docs/MODEL.md is their contract).
+
+Tolerance 1e-9 relative (issue: "agree to round-off on small grids"): both compute in float64 with
+the same formulas in a different order, so they differ by ~1e-15 per operation; 1e-9 leaves room
+for the error growth through the induction iteration while still failing on any formula change.
+An absolute floor of 1e-12 covers outputs that are zero by symmetry (thrust in hover).
+"""
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from taichi_flap import model, reference
+from conftest import HAWKMOTH, random_kinematics, table_4_1
+
+RTOL = 1e-9
+ATOL = 1e-12
+GRID = model.Resolution(span_elements=12, time_steps=64)
+KEYS = reference.OUTPUT_KEYS
+
+
+def assert_agree(a, b, keys=KEYS, where=""):
+    for k in keys:
+        x, y = np.asarray(a[k], float), np.asarray(b[k], float)
+        assert x.shape == y.shape, (k, x.shape, y.shape)
+        assert np.all(np.isfinite(x)), f"{where}: engine {k} not finite"
+        bad = np.abs(x - y) > RTOL * np.maximum(np.abs(x), np.abs(y)) + ATOL
+        assert not bad.any(), f"{where}: {k}: engine {x[bad]} vs reference {y[bad]}"
+
+
+VARIANTS = {
+    "defaults": {},
+    "no_induction": {"induced_flow": False},
+    "no_tip_loss": {"tip_loss": False},
+    "printed_frames": {"frame_order": "printed"},
+    "printed_alpha": {"angle_of_attack": "printed"},
+    "plus_y": {"flight_direction": "+y"},
+    "rigid_body_power": {"power_pairing": "rigid_body"},
+    "positive_part": {"negative_power": "positive_part"},
+    "dalembert": {"wing_inertia": "dalembert"},
+    "pitch_sign": {"pitch_phase_sign": -1},
+    "analytic": {"derivatives": "analytic"},
+    "analytic_rigid_printed": {"derivatives": "analytic", "power_pairing": "rigid_body", "frame_order": "printed"},
+}
+
+
+@pytest.mark.parametrize("variant", sorted(VARIANTS))
+@pytest.mark.parametrize("speed", [0.0, 4.0])
+def test_random_kinematics_agree(engine, variant, speed):
+    rng = np.random.default_rng(1234 + int(speed))
+    params = random_kinematics(rng, 6, forward=speed > 0)
+    opts = model.ModelOptions(**VARIANTS[variant])
+    flight = model.FlightCondition(speed=speed)
+    ours = engine.evaluate(params, HAWKMOTH, flight, opts, GRID)
+    ref = reference.evaluate(params, HAWKMOTH, flight, opts, GRID)
+    assert_agree(ours, ref, where=f"{variant} V={speed}")
+
+
+@pytest.mark.parametrize("shape,scaling", [("hawkmoth_real", "mean_chord"), ("hawkmoth_real", "span"),
+                                           ("table", "mean_chord"), ("table", "span")])
+def test_wing_shapes_agree(engine, shape, scaling):
+    wing = replace(HAWKMOTH.wing, shape=shape, real_wing_scaling=scaling,
+                   chord_table_span=(0.0, 0.3, 0.7, 1.0), chord_table_chord=(0.2, 0.45, 0.35, 0.0))
+    insect = replace(HAWKMOTH, wing=wing)
+    params = np.stack([table_4_1(0), table_4_1(4)])
+    for speed in (0.0, 4.0):
+        flight = model.FlightCondition(speed=speed)
+        ours = engine.evaluate(params, insect, flight, model.ModelOptions(), GRID)
+        ref = reference.evaluate(params, insect, flight, model.ModelOptions(), GRID)
+        assert_agree(ours, ref, where=f"{shape}/{scaling} V={speed}")
+
+
+def test_histories_agree(engine):
+    params = table_4_1(5)[None, :]
+    flight = model.FlightCondition(speed=5.0)
+    opts = model.ModelOptions()
+    ours = engine.evaluate(params, HAWKMOTH, flight, opts, GRID, histories=True)
+    ref = reference.evaluate(params, HAWKMOTH, flight, opts, GRID, histories=True)
+    assert_agree(ours, ref, keys=reference.HISTORY_KEYS, where="histories")
+
+
+def test_table_4_1_cases_agree_at_moderate_grid(engine):
+    """The four Table 4-1 parameter sets on a 40 x 400 grid, induced flow on."""
+    grid = model.Resolution(40, 400)
+    for speed in (0, 3, 4, 5):
+        params = table_4_1(speed)[None, :]
+        flight = model.FlightCondition(speed=float(speed))
+        ours = engine.evaluate(params, HAWKMOTH, flight, model.ModelOptions(), grid)
+        ref = reference.evaluate(params, HAWKMOTH, flight, model.ModelOptions(), grid)
+        assert_agree(ours, ref, where=f"Table 4-1 V={speed}")
+
+
+def test_batch_rows_are_independent(engine):
+    """A parameter set gives the same numbers alone or inside a batch (no cross-talk between particles)."""
+    rng = np.random.default_rng(7)
+    params = random_kinematics(rng, 5)
+    flight = model.FlightCondition()
+    batch = engine.evaluate(params, HAWKMOTH, flight, model.ModelOptions(), GRID)
+    for i in (0, 3):
+        alone = engine.evaluate(params[i:i + 1], HAWKMOTH, flight, model.ModelOptions(), GRID)
+        for k in KEYS:
+            assert alone[k][0] == batch[k][i], k
