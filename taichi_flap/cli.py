@@ -67,14 +67,20 @@ def run_validate(argv) -> int:
                                  description="Print our numbers beside the thesis's for the validation cases.")
     ap.add_argument("--quick", action="store_true", help="coarse grid (20 x 200) instead of 100 x 1000")
     ap.add_argument("--json", help="also write the rows to this JSON file")
+    ap.add_argument("--options", action="store_true",
+                    help="instead: the effect of each model reading (option) on the Table 4-3 rows")
     args = ap.parse_args(argv)
     from . import model
     from .case import EngineSettings
-    from .validation import format_rows, validation_rows
+    from .validation import format_option_effects, format_rows, option_effects, validation_rows
 
     res = model.Resolution(20, 200) if args.quick else None
-    rows = validation_rows(_engine_for(EngineSettings()), res)
-    print(format_rows(rows))
+    if args.options:
+        rows = option_effects(_engine_for(EngineSettings()), res)
+        print(format_option_effects(rows))
+    else:
+        rows = validation_rows(_engine_for(EngineSettings()), res)
+        print(format_rows(rows))
     if args.json:
         from .results import write_json
 
@@ -94,7 +100,7 @@ def main(argv=None) -> int:
         if not argv or argv[0] in ("-h", "--help"):
             print(__doc__.strip())
             print("\nusage: python -m taichi_flap CASE.yaml [--out DIR] [--no-figures] [--pdf]\n"
-                  "       python -m taichi_flap validate [--quick] [--json FILE]\n"
+                  "       python -m taichi_flap validate [--quick] [--options] [--json FILE]\n"
                   "       python -m taichi_flap bench [--quick] [--json FILE]")
             return 0 if argv else 2
         return run_case(argv)

@@ -87,3 +87,40 @@ def format_rows(rows) -> str:
         d = "" if r["difference_percent"] is None else f"{r['difference_percent']:+8.1f}"
         lines.append(f"{r['quantity']:<{width}}  {r['thesis']:9.3f}  {r['ours']:9.3f}  {d}")
     return "\n".join(lines)
+
+
+def option_effects(engine, resolution=None) -> list:
+    """Each reading of the thesis switched alone, on the Table 4-1 kinematics (Table 4-3 rows):
+    L/W and P/W without and with induced flow, so a user can see what each choice moves."""
+    variants = [("defaults", {})]
+    defaults = model.ModelOptions()
+    for name, choices in model.OPTION_CHOICES.items():
+        for value in choices:
+            if value != getattr(defaults, name):
+                variants.append((f"{name}={value}", {name: value}))
+    variants.append(("tip_loss=False", {"tip_loss": False}))
+    rows = []
+    for V in TABLE_4_3:
+        case = load_case(case_path(f"hawkmoth_table_4_1_V{V}.yaml"))
+        if resolution:
+            case = _with_resolution(case, resolution)
+        for label, change in variants:
+            on, off = evaluate_case(case.with_options(**change), engine, histories=False)
+            rows.append({"speed": V, "variant": label,
+                         "lift_to_weight_without": float(off["lift_to_weight"][0]),
+                         "lift_to_weight_with": float(on["lift_to_weight"][0]),
+                         "power_total_without": float(off["power_total_per_kg"][0]),
+                         "power_total_with": float(on["power_total_per_kg"][0])})
+    return rows
+
+
+def format_option_effects(rows) -> str:
+    lines = [f"{'V':>3}  {'variant':<32} {'L/W off':>8} {'L/W on':>8} {'P/W off':>8} {'P/W on':>8}"]
+    for r in rows:
+        t = TABLE_4_3[r["speed"]]
+        if r["variant"] == "defaults":
+            lines.append(f"{r['speed']:>3}  {'thesis Table 4-3':<32} {t[False][0]:8.3f} {t[True][0]:8.3f} "
+                         f"{t[False][3]:8.2f} {t[True][3]:8.2f}")
+        lines.append(f"{r['speed']:>3}  {r['variant']:<32} {r['lift_to_weight_without']:8.3f} "
+                     f"{r['lift_to_weight_with']:8.3f} {r['power_total_without']:8.2f} {r['power_total_with']:8.2f}")
+    return "\n".join(lines)
