@@ -12,16 +12,16 @@ import taichi as ti
 
 # consts layout
 C_SPAN, C_CT, C_CD0, C_CD90, C_CR, C_MU1, C_MU2, C_THICK, C_RHO, C_SPEED = range(10)
-C_BODY_MASS, C_GRAVITY, C_NWING, C_R2, C_TOL, C_FLOOR, C_A0, C_ALIM = range(10, 18)
-N_CONSTS = 18
+C_BODY_MASS, C_GRAVITY, C_NWING, C_R2, C_TOL, C_FLOOR, C_A0, C_ALIM, C_DR = range(10, 19)
+N_CONSTS = 19
 # opts layout
 O_INDUCED, O_TIPLOSS, O_FRAME, O_ALPHA, O_DIRECTION, O_PAIRING, O_INERTIA = range(7)
 O_PITCHSIGN, O_DERIV, O_MAXIT, O_HISTORY, O_K75 = range(7, 12)
 N_OPTS = 12
 # per-step channels written by evaluate_swarm
 S_LIFT, S_THRUST, S_PAERO, S_PINER, S_FZAERO, S_FYAERO, S_UREF = range(7)
-S_ITER, S_MAXIT, S_NOTCONV, S_LIMITED, S_DEGEN = range(7, 12)
-N_STEP = 12
+S_ITER, S_MAXIT, S_NOTCONV, S_LIMITED, S_DEGEN, S_SWEEPS = range(7, 13)
+N_STEP = 13
 # history channels (one particle)
 H_ALPHA, H_WREL, H_A, H_AP, H_TIPX, H_TIPY, H_TIPZ = range(7)
 N_HIST = 7
@@ -147,84 +147,189 @@ def angle_of_attack(u, v, eta, w_y, w_z, mode):
 
 
 @ti.func
-def drag_coefficient(alpha, cd0, cd90):
-    # Eq. 3-34
-    return cd0 * ti.cos(alpha) ** 2 + cd90 * ti.sin(alpha) ** 2
+def attack_terms(u, v, eta, w_y, w_z, mode):
+    """sin 2alpha, cos^2 alpha, sin^2 alpha. For the velocity reading they follow from (u, v)
+    without trigonometry (alpha = atan(v/u)); the printed reading needs alpha itself."""
+    q = u * u + v * v
+    sin2, cos_sq, sin_sq = 0.0, 1.0, 0.0
+    if mode == 1:
+        alpha = angle_of_attack(u, v, eta, w_y, w_z, mode)
+        sin2, cos_sq, sin_sq = ti.sin(2.0 * alpha), ti.cos(alpha) ** 2, ti.sin(alpha) ** 2
+    elif q > 0.0:
+        sin2, cos_sq, sin_sq = 2.0 * u * v / q, u * u / q, v * v / q
+    return sin2, cos_sq, sin_sq
 
 
 @ti.func
-def tip_loss(r_hat, psi, n_wing):
-    # Eqs. 3-37, 3-38 with |sin psi_t|
-    psi_t = ti.atan2(r_hat * ti.tan(psi), 1.0)
-    return 2.0 / PI * ti.acos(ti.exp(-0.5 * n_wing * (1.0 - r_hat) / ti.abs(ti.sin(psi_t))))
+def tip_loss(r_hat, sin_psi, cos_psi, n_wing):
+    # Eqs. 3-37, 3-38 with |sin psi_t|; psi_t = atan(r_hat tan psi) written algebraically
+    sin_psi_t = r_hat * ti.abs(sin_psi) / ti.sqrt(cos_psi * cos_psi + r_hat * r_hat * sin_psi * sin_psi)
+    return 2.0 / PI * ti.acos(ti.exp(-0.5 * n_wing * (1.0 - r_hat) / sin_psi_t))
 
 
 # ---------------------------------------------------------------- induced flow (3.2.1, 3.2.3)
 @ti.func
+def induction_update(a, ap, v_y, v_z, s, c_eta, s_eta, eta, r_hat, sigma, C_t, cd0, cd90, n_wing, a_max,
+                     with_tip_loss, alpha_mode):
+    """One sweep of steps 1-8 of 3.2.3: new (limited) a, a' and the limited/degenerate flags."""
+    w_y = v_y * (1.0 - ap)  # Eq. 3-29
+    w_z = v_z * (1.0 + a)
+    h = ti.sqrt(w_y * w_y + w_z * w_z)
+    sp, cp = 0.0, 1.0  # psi = atan2(w_z, |w_y|)
+    if h > 0.0:
+        sp, cp = w_z / h, ti.abs(w_y) / h
+    u = c_eta * w_y - s_eta * w_z
+    v = s_eta * w_y + c_eta * w_z
+    sin2, cos_sq, sin_sq = attack_terms(u, v, eta, w_y, w_z, alpha_mode)
+    C_L = -s * C_t * sin2  # Eq. 3-33
+    C_D = cd0 * cos_sq + cd90 * sin_sq  # Eq. 3-34
+    C_y = C_L * sp + C_D * cp  # Eq. 3-32
+    C_z = C_L * cp - C_D * sp
+    a_new = 0.0
+    ap_new = 0.0
+    limited = 0
+    degenerate = 0
+    if ti.abs(sp) < 1e-12 or ti.abs(cp) < 1e-12:
+        degenerate = 1  # no through-flow: momentum relations are 0/0
+    else:
+        F_m = 1.0
+        if with_tip_loss == 1:
+            F_m = tip_loss(r_hat, sp, cp, n_wing)
+        K_a = C_z / (4.0 * sp * sp)  # Eq. 3-41
+        K_ap = C_y / (4.0 * cp * sp)
+        a_raw = ti.math.inf
+        den = F_m - sigma * K_a
+        if den > 0.0:
+            a_raw = sigma * K_a / den  # Eq. 3-39
+        ap_raw = ti.math.inf
+        den_p = F_m + sigma * K_ap
+        if den_p > 0.0:
+            ap_raw = sigma * K_ap / den_p  # Eq. 3-40
+        a_new = ti.min(ti.max(a_raw, 0.0), a_max)  # limiter, step 7 of 3.2.3
+        ap_new = ti.min(ti.max(ap_raw, 0.0), a_max)
+        if a_new != a_raw or ap_new != ap_raw:
+            limited = 1
+    return a_new, ap_new, limited, degenerate
+
+
+@ti.func
 def solve_induction(v_y, v_z, c_eta, s_eta, eta, r_hat, sigma, C_t, cd0, cd90, n_wing, tol, floor,
                     a_start, a_max, max_iterations, with_tip_loss, alpha_mode):
-    """Fixed-point iteration of 3.2.3 for one element-step. Returns a, a', iterations, flags."""
-    a = a_start
-    ap = a_start
+    """Fixed-point iteration of 3.2.3 for one element-step.
+
+    Returns a, a', iterations (as the thesis's loop counts them), converged, limited, degenerate
+    and the sweeps actually computed (fewer than iterations after a 2-cycle shortcut).
+
+    Exact shortcut: the update depends on (a, a') only, so once a state repeats bit for bit after
+    two sweeps the iteration is a 2-cycle (the limiter ping-pong of NOTES) and the state after
+    `max_iterations` sweeps is known from the parity; the result is identical to iterating on."""
+    s = 1.0
+    if v_y < 0.0:
+        s = -1.0
+    a, ap = a_start, a_start
+    a_old, ap_old = -1.0, -1.0  # state one sweep before (a, ap)
+    lim_last = 0
     iterations = 0
     converged = 0
     limited = 0
     degenerate = 0
-    s = 1.0
-    if v_y < 0.0:
-        s = -1.0
-    for _ in range(max_iterations):
-        iterations += 1
-        w_y = v_y * (1.0 - ap)  # Eq. 3-29
-        w_z = v_z * (1.0 + a)
-        psi = ti.atan2(w_z, ti.abs(w_y))
-        u = c_eta * w_y - s_eta * w_z
-        v = s_eta * w_y + c_eta * w_z
-        alpha = angle_of_attack(u, v, eta, w_y, w_z, alpha_mode)
-        C_L = -s * C_t * ti.sin(2.0 * alpha)  # Eq. 3-33
-        C_D = drag_coefficient(alpha, cd0, cd90)  # Eq. 3-34
-        sp, cp = ti.sin(psi), ti.cos(psi)
-        C_y = C_L * sp + C_D * cp  # Eq. 3-32
-        C_z = C_L * cp - C_D * sp
-        a_new = 0.0
-        ap_new = 0.0
-        limited = 0
-        if ti.abs(sp) < 1e-12 or ti.abs(cp) < 1e-12:
-            degenerate = 1  # no through-flow: momentum relations are 0/0
-        else:
-            F_m = 1.0
-            if with_tip_loss == 1:
-                F_m = tip_loss(r_hat, psi, n_wing)
-            K_a = C_z / (4.0 * sp * sp)  # Eq. 3-41
-            K_ap = C_y / (4.0 * cp * sp)
-            a_raw = ti.math.inf
-            den = F_m - sigma * K_a
-            if den > 0.0:
-                a_raw = sigma * K_a / den  # Eq. 3-39
-            ap_raw = ti.math.inf
-            den_p = F_m + sigma * K_ap
-            if den_p > 0.0:
-                ap_raw = sigma * K_ap / den_p  # Eq. 3-40
-            a_new = ti.min(ti.max(a_raw, 0.0), a_max)  # limiter, step 7 of 3.2.3
-            ap_new = ti.min(ti.max(ap_raw, 0.0), a_max)
-            if a_new != a_raw or ap_new != ap_raw:
-                limited = 1
-        done = 0
-        if degenerate == 1 or (ti.abs(a_new - a) <= tol * ti.max(ti.abs(a), floor)
-                               and ti.abs(ap_new - ap) <= tol * ti.max(ti.abs(ap), floor)):
-            done = 1
-        a = a_new
-        ap = ap_new
-        if done == 1:
+    sweeps = 0
+    for j in range(max_iterations):
+        iterations = j + 1
+        sweeps = j + 1
+        a_new, ap_new, lim, deg = induction_update(a, ap, v_y, v_z, s, c_eta, s_eta, eta, r_hat, sigma,
+                                                   C_t, cd0, cd90, n_wing, a_max, with_tip_loss, alpha_mode)
+        degenerate = deg
+        limited = lim
+        if deg == 1 or (ti.abs(a_new - a) <= tol * ti.max(ti.abs(a), floor)
+                        and ti.abs(ap_new - ap) <= tol * ti.max(ti.abs(ap), floor)):
             converged = 1
+            a, ap = a_new, ap_new
             break
-    return a, ap, iterations, converged, limited, degenerate
+        if a_new == a_old and ap_new == ap_old:  # 2-cycle: fast-forward to max_iterations
+            if (max_iterations - iterations) % 2 == 1:
+                a_new, ap_new = a, ap
+                limited = lim_last
+            a, ap = a_new, ap_new
+            iterations = max_iterations
+            break
+        a_old, ap_old = a, ap
+        a, ap = a_new, ap_new
+        lim_last = lim
+    return a, ap, iterations, converged, limited, degenerate, sweeps
+
+
+@ti.func
+def step_kinematics(prm, i, n_time, frame, psign, derivatives):
+    """Angles, rates and span-vector derivatives at time step i (Eqs. 3-4..3-11).
+
+    prm: the 14 parameters of one particle. Finite differences (derivatives == 0) recompute the
+    angles at the stencil points; otherwise the exact derivatives are used.
+    Returns phi, theta, eta, dphi, dtheta, deta, ddeta, e_hat, de, dde (earth frame)."""
+    f = prm[0]
+    beta = prm[1]
+    phi_m, theta_m, eta_m = prm[2], prm[3], prm[4]
+    phi_0, theta_0, eta_0 = prm[5], prm[6], prm[7]
+    ph_phi, ph_theta, ph_eta = prm[8], prm[9], prm[10]
+    K, N, C_eta = prm[11], prm[12], prm[13]
+    dt = 1.0 / (f * (n_time - 1))
+    t = i * dt
+    ia, ib, ic = i - 1, i, i + 1
+    if i == 0:
+        ia, ib, ic = 0, 1, 2
+    elif i == n_time - 1:
+        ia, ib, ic = n_time - 3, n_time - 2, n_time - 1
+    ta, tb, tc = ia * dt, ib * dt, ic * dt
+    phi = weaving_angle(t, f, phi_m, phi_0, ph_phi, K)
+    theta = flapping_angle(t, f, theta_m, theta_0, ph_theta, N)
+    eta = pitching_angle(t, f, eta_m, eta_0, ph_eta, C_eta, psign)
+    e_hat = span_direction(phi, theta, beta, frame)
+    dphi, dtheta, deta, ddeta = 0.0, 0.0, 0.0, 0.0
+    de = ti.Vector([0.0, 0.0, 0.0])
+    dde = ti.Vector([0.0, 0.0, 0.0])
+    if derivatives == 0:
+        phi_a = weaving_angle(ta, f, phi_m, phi_0, ph_phi, K)
+        phi_b = weaving_angle(tb, f, phi_m, phi_0, ph_phi, K)
+        phi_c = weaving_angle(tc, f, phi_m, phi_0, ph_phi, K)
+        th_a = flapping_angle(ta, f, theta_m, theta_0, ph_theta, N)
+        th_b = flapping_angle(tb, f, theta_m, theta_0, ph_theta, N)
+        th_c = flapping_angle(tc, f, theta_m, theta_0, ph_theta, N)
+        et_a = pitching_angle(ta, f, eta_m, eta_0, ph_eta, C_eta, psign)
+        et_b = pitching_angle(tb, f, eta_m, eta_0, ph_eta, C_eta, psign)
+        et_c = pitching_angle(tc, f, eta_m, eta_0, ph_eta, C_eta, psign)
+        e_a = span_direction(phi_a, th_a, beta, frame)
+        e_b = span_direction(phi_b, th_b, beta, frame)
+        e_c = span_direction(phi_c, th_c, beta, frame)
+        if i == 0:  # Eq. 3-9
+            dphi, dtheta, deta = (phi_b - phi_a) / dt, (th_b - th_a) / dt, (et_b - et_a) / dt
+            de = (e_b - e_a) / dt
+        elif i == n_time - 1:  # Eq. 3-11
+            dphi, dtheta, deta = (phi_c - phi_b) / dt, (th_c - th_b) / dt, (et_c - et_b) / dt
+            de = (e_c - e_b) / dt
+        else:  # Eq. 3-10
+            dphi, dtheta, deta = ((phi_c - phi_a) / (2.0 * dt), (th_c - th_a) / (2.0 * dt),
+                                  (et_c - et_a) / (2.0 * dt))
+            de = (e_c - e_a) / (2.0 * dt)
+        ddeta = (et_a - 2.0 * et_b + et_c) / (dt * dt)
+        dde = (e_a - 2.0 * e_b + e_c) / (dt * dt)
+    else:
+        dphi, ddphi = weaving_rates(t, f, phi_m, ph_phi, K)
+        dtheta, ddtheta = flapping_rates(t, f, theta_m, ph_theta, N)
+        deta, ddeta = pitching_rates(t, f, eta_m, ph_eta, C_eta, psign)
+        T0 = stroke_to_wing(phi, theta, frame)
+        e_sp = ti.Vector([T0[0, 0], T0[0, 1], T0[0, 2]])
+        om = wing_angular_velocity(phi, theta, dphi, dtheta, frame)
+        om_dot = wing_angular_acceleration(phi, theta, dphi, dtheta, ddphi, ddtheta, frame)
+        Rb_T = rotation_beta(beta).transpose()
+        de = Rb_T @ om.cross(e_sp)
+        dde = Rb_T @ (om_dot.cross(e_sp) + om.cross(om.cross(e_sp)))
+    return phi, theta, eta, dphi, dtheta, deta, ddeta, e_hat, de, dde
 
 
 # ---------------------------------------------------------------- the swarm kernel
 @ti.kernel
 def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.types.ndarray(),
-                   mass_per_span: ti.types.ndarray(), dr: ti.f64, n_time: ti.i32,
+                   mass_per_span: ti.types.ndarray(), n_time: ti.i32,
                    consts: ti.types.ndarray(), opts: ti.types.ndarray(),
                    steps: ti.types.ndarray(), history: ti.types.ndarray()):
     n_particles = params.shape[0]
@@ -232,66 +337,13 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
     for idx in range(n_particles * n_time):  # parallel over (particle x time step)
         p = idx // n_time
         i = idx % n_time
-        f = params[p, 0]
-        beta = params[p, 1]
-        phi_m, theta_m, eta_m = params[p, 2], params[p, 3], params[p, 4]
-        phi_0, theta_0, eta_0 = params[p, 5], params[p, 6], params[p, 7]
-        ph_phi, ph_theta, ph_eta = params[p, 8], params[p, 9], params[p, 10]
-        K, N, C_eta = params[p, 11], params[p, 12], params[p, 13]
+        prm = ti.Vector([params[p, j] for j in ti.static(range(14))])
+        f = prm[0]
+        beta = prm[1]
         frame = opts[O_FRAME]
         psign = 1.0 * opts[O_PITCHSIGN]
-        dt = 1.0 / (f * (n_time - 1))
-        t = i * dt
-        # --- angles and their rates: finite differences (Eqs. 3-9..3-11) or exact
-        ia, ib, ic = i - 1, i, i + 1
-        if i == 0:
-            ia, ib, ic = 0, 1, 2
-        elif i == n_time - 1:
-            ia, ib, ic = n_time - 3, n_time - 2, n_time - 1
-        ta, tb, tc = ia * dt, ib * dt, ic * dt
-        phi = weaving_angle(t, f, phi_m, phi_0, ph_phi, K)
-        theta = flapping_angle(t, f, theta_m, theta_0, ph_theta, N)
-        eta = pitching_angle(t, f, eta_m, eta_0, ph_eta, C_eta, psign)
-        e_hat = span_direction(phi, theta, beta, frame)
-        dphi, dtheta, deta, ddeta = 0.0, 0.0, 0.0, 0.0
-        de = ti.Vector([0.0, 0.0, 0.0])
-        dde = ti.Vector([0.0, 0.0, 0.0])
-        if opts[O_DERIV] == 0:
-            phi_a = weaving_angle(ta, f, phi_m, phi_0, ph_phi, K)
-            phi_b = weaving_angle(tb, f, phi_m, phi_0, ph_phi, K)
-            phi_c = weaving_angle(tc, f, phi_m, phi_0, ph_phi, K)
-            th_a = flapping_angle(ta, f, theta_m, theta_0, ph_theta, N)
-            th_b = flapping_angle(tb, f, theta_m, theta_0, ph_theta, N)
-            th_c = flapping_angle(tc, f, theta_m, theta_0, ph_theta, N)
-            et_a = pitching_angle(ta, f, eta_m, eta_0, ph_eta, C_eta, psign)
-            et_b = pitching_angle(tb, f, eta_m, eta_0, ph_eta, C_eta, psign)
-            et_c = pitching_angle(tc, f, eta_m, eta_0, ph_eta, C_eta, psign)
-            e_a = span_direction(phi_a, th_a, beta, frame)
-            e_b = span_direction(phi_b, th_b, beta, frame)
-            e_c = span_direction(phi_c, th_c, beta, frame)
-            if i == 0:  # Eq. 3-9
-                dphi, dtheta, deta = (phi_b - phi_a) / dt, (th_b - th_a) / dt, (et_b - et_a) / dt
-                de = (e_b - e_a) / dt
-            elif i == n_time - 1:  # Eq. 3-11
-                dphi, dtheta, deta = (phi_c - phi_b) / dt, (th_c - th_b) / dt, (et_c - et_b) / dt
-                de = (e_c - e_b) / dt
-            else:  # Eq. 3-10
-                dphi, dtheta, deta = ((phi_c - phi_a) / (2.0 * dt), (th_c - th_a) / (2.0 * dt),
-                                      (et_c - et_a) / (2.0 * dt))
-                de = (e_c - e_a) / (2.0 * dt)
-            ddeta = (et_a - 2.0 * et_b + et_c) / (dt * dt)
-            dde = (e_a - 2.0 * e_b + e_c) / (dt * dt)
-        else:
-            dphi, ddphi = weaving_rates(t, f, phi_m, ph_phi, K)
-            dtheta, ddtheta = flapping_rates(t, f, theta_m, ph_theta, N)
-            deta, ddeta = pitching_rates(t, f, eta_m, ph_eta, C_eta, psign)
-            T0 = stroke_to_wing(phi, theta, frame)
-            e_sp = ti.Vector([T0[0, 0], T0[0, 1], T0[0, 2]])
-            om = wing_angular_velocity(phi, theta, dphi, dtheta, frame)
-            om_dot = wing_angular_acceleration(phi, theta, dphi, dtheta, ddphi, ddtheta, frame)
-            Rb_T = rotation_beta(beta).transpose()
-            de = Rb_T @ om.cross(e_sp)
-            dde = Rb_T @ (om_dot.cross(e_sp) + om.cross(om.cross(e_sp)))
+        phi, theta, eta, dphi, dtheta, deta, ddeta, e_hat, de, dde = step_kinematics(
+            prm, i, n_time, frame, psign, opts[O_DERIV])
         T = stroke_to_wing(phi, theta, frame)
         Rb = rotation_beta(beta)
         Q = T @ Rb  # earth -> wing (phi) frame
@@ -311,6 +363,7 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
         b_t = consts[C_THICK]
         visc_rate = consts[C_MU1] * f + consts[C_MU2] * ti.abs(deta)
         R = consts[C_SPAN]
+        dr = consts[C_DR]
         n_wing = consts[C_NWING]
         tol, floor, a_start, a_max = consts[C_TOL], consts[C_FLOOR], consts[C_A0], consts[C_ALIM]
         max_iterations, with_tip_loss, alpha_mode = opts[O_MAXIT], opts[O_TIPLOSS], opts[O_ALPHA]
@@ -320,7 +373,7 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
         F_iner = ti.Vector([0.0, 0.0, 0.0])
         G_iner = ti.Vector([0.0, 0.0, 0.0])
         torque = 0.0
-        n_iter, max_iter, n_notconv, n_limited, n_degen = 0, 0, 0, 0, 0
+        n_iter, max_iter, n_notconv, n_limited, n_degen, n_sweeps = 0, 0, 0, 0, 0, 0
         for k in range(n_span):
             rk = r[k]
             c = chord[k]
@@ -329,7 +382,7 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
             a, ap = 0.0, 0.0
             if opts[O_INDUCED] == 1:
                 sigma = n_wing * c / (2.0 * PI * rk)  # Eq. 3-42
-                a, ap, it, conv, lim, deg = solve_induction(
+                a, ap, it, conv, lim, deg, sw = solve_induction(
                     v_y, v_z, c_eta, s_eta, eta, rk / R, sigma, C_t, cd0, cd90, n_wing, tol, floor,
                     a_start, a_max, max_iterations, with_tip_loss, alpha_mode)
                 n_iter += it
@@ -337,14 +390,15 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
                 n_notconv += 1 - conv
                 n_limited += lim
                 n_degen += deg
+                n_sweeps += sw
             w_y = v_y * (1.0 - ap)
             w_z = v_z * (1.0 + a)
             u = c_eta * w_y - s_eta * w_z  # blade frame, V_eta = R_eta V_phi
             v = s_eta * w_y + c_eta * w_z
-            alpha = angle_of_attack(u, v, eta, w_y, w_z, opts[O_ALPHA])
+            sin2, cos_sq, sin_sq = attack_terms(u, v, eta, w_y, w_z, alpha_mode)
             speed = ti.sqrt(u * u + v * v)
-            C_D = drag_coefficient(alpha, cd0, cd90)
-            gamma = -0.5 * C_t * speed * ti.sin(2.0 * alpha) * c + 0.5 * C_r * deta * c * c  # Eq. 3-17
+            C_D = cd0 * cos_sq + cd90 * sin_sq  # Eq. 3-34
+            gamma = -0.5 * C_t * speed * sin2 * c + 0.5 * C_r * deta * c * c  # Eq. 3-17
             m11 = 0.25 * PI * rho * b_t * b_t  # Eq. 3-18
             m22 = 0.25 * PI * rho * c * c
             I_a = PI * rho * (c * c + b_t * b_t) ** 2 / 128.0
@@ -373,7 +427,7 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
             F_iner += Fi
             G_iner += rk * Fi
             if opts[O_HISTORY] == 1 and p == 0 and k == opts[O_K75]:
-                history[i, H_ALPHA] = alpha
+                history[i, H_ALPHA] = angle_of_attack(u, v, eta, w_y, w_z, alpha_mode)
                 history[i, H_WREL] = speed
                 history[i, H_A] = a
                 history[i, H_AP] = ap
@@ -407,6 +461,7 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
         steps[p, i, S_NOTCONV] = n_notconv
         steps[p, i, S_LIMITED] = n_limited
         steps[p, i, S_DEGEN] = n_degen
+        steps[p, i, S_SWEEPS] = n_sweeps
         if opts[O_HISTORY] == 1 and p == 0:
             history[i, H_TIPX] = e_hat[0]
             history[i, H_TIPY] = e_hat[1]
@@ -415,8 +470,8 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
 
 # reduced channels
 R_LIFT, R_THRUST, R_PAERO, R_PINER, R_FZAERO, R_FYAERO, R_UREF = range(7)
-R_ITER, R_MAXIT, R_NOTCONV, R_LIMITED, R_DEGEN = range(7, 12)
-N_REDUCED = 12
+R_ITER, R_MAXIT, R_NOTCONV, R_LIMITED, R_DEGEN, R_SWEEPS = range(7, 13)
+N_REDUCED = 13
 
 
 @ti.kernel
@@ -426,7 +481,7 @@ def reduce_cycle(steps: ti.types.ndarray(), positive_part: ti.i32, out: ti.types
     n_time = steps.shape[1]
     for p in range(n_particles):
         acc = ti.Vector([0.0] * 7)
-        n_iter, n_nc, n_lim, n_deg = 0.0, 0.0, 0.0, 0.0
+        n_iter, n_nc, n_lim, n_deg, n_sw = 0.0, 0.0, 0.0, 0.0, 0.0
         max_it = 0.0
         for i in range(n_time):
             w = 1.0
@@ -444,6 +499,7 @@ def reduce_cycle(steps: ti.types.ndarray(), positive_part: ti.i32, out: ti.types
             n_nc += steps[p, i, S_NOTCONV]
             n_lim += steps[p, i, S_LIMITED]
             n_deg += steps[p, i, S_DEGEN]
+            n_sw += steps[p, i, S_SWEEPS]
             max_it = ti.max(max_it, steps[p, i, S_MAXIT])
         for ch in ti.static(range(7)):
             out[p, ch] = acc[ch] / (n_time - 1)
@@ -452,3 +508,4 @@ def reduce_cycle(steps: ti.types.ndarray(), positive_part: ti.i32, out: ti.types
         out[p, R_NOTCONV] = n_nc
         out[p, R_LIMITED] = n_lim
         out[p, R_DEGEN] = n_deg
+        out[p, R_SWEEPS] = n_sw

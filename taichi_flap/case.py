@@ -106,8 +106,23 @@ ENGINE_KEYS = {
     "precision": ("str", "f64", _choice("f64", "f32")),
     "threads": ("int", None, _range(1, 1024)),
 }
-TOP_KEYS = ("name", "description", "insect", "flight", "kinematics", "model", "resolution", "engine",
-            "compare_shapes")
+TOP_KEYS = ("name", "description", "mode", "insect", "flight", "kinematics", "optimise", "model", "resolution",
+            "engine", "compare_shapes")
+MODES = ("evaluate", "hover", "level")
+OPTIMISE_KEYS = {
+    "parameters": ("parameters", REQUIRED, None),
+    "seed": ("int", 1, _range(0, 2**63 - 1)),
+    "particles_per_dimension": ("int", 10, _range(1, 1000)),
+    "particles": ("int", None, _range(2, 100000)),
+    "max_iterations": ("int", 1000, _range(0, 1000000)),
+    "tolerance": ("float", 1e-4, _non_negative),
+    "window": ("int", 50, _range(1, 1000000)),
+    "checkpoint_every": ("int", 5, _range(1, 1000000)),
+    "lift_to_weight_min": ("float", 1.0, _positive),
+    "available_power_W_per_kg": ("float", 90.0, _positive),
+    "body_drag_to_weight": ("float", 0.0, _non_negative),
+    "search_resolution": ("resolution", None, None),
+}
 
 
 @dataclass(frozen=True)
@@ -115,6 +130,25 @@ class EngineSettings:
     arch: str = "cpu"
     precision: str = "f64"
     threads: int | None = None
+
+
+@dataclass(frozen=True)
+class OptimiseSettings:
+    """The search of 3.4: which parameters are free (bounds, case units) and how to search."""
+
+    fixed: dict  # key -> value (case units)
+    bounds: dict  # key -> (lower, upper) (case units); N -> (1, 2) is an integer dimension
+    seed: int = 1
+    particles_per_dimension: int = 10
+    particles: int | None = None
+    max_iterations: int = 1000
+    tolerance: float = 1e-4
+    window: int = 50
+    checkpoint_every: int = 5
+    lift_to_weight_min: float = 1.0
+    available_power_W_per_kg: float = 90.0  # 60 % flight-muscle ratio x 150 W/kg (3.4.1)
+    body_drag_to_weight: float = 0.0
+    search_resolution: model.Resolution | None = None
 
 
 @dataclass(frozen=True)
@@ -131,6 +165,8 @@ class Case:
     engine: EngineSettings
     description: str = ""
     compare_shapes: tuple = ()
+    mode: str = "evaluate"
+    optimise: OptimiseSettings | None = None
     raw: dict = field(default_factory=dict, repr=False, compare=False)
 
     def with_wing(self, **changes) -> "Case":
@@ -186,6 +222,12 @@ def _section(path, data, prefix, specs):
         if kind == "table":
             out[key] = _chord_table(path, full, data[key])
             continue
+        if kind == "parameters":
+            out[key] = _parameter_bounds(path, full, data[key])
+            continue
+        if kind == "resolution":
+            out[key] = model.Resolution(**_section(path, data[key], full, RESOLUTION_KEYS))
+            continue
         value = _typed(path, full, data[key], kind)
         if check is not None:
             ok, msg = check(value)
@@ -214,6 +256,42 @@ def _chord_table(path, key, data):
     if not np.any(chord > 0):
         raise CaseError(path, key, "'chord' must not be all zero")
     return tuple(span.tolist()), tuple(chord.tolist())
+
+
+def _parameter_bounds(path, key, data):
+    """Each of the 14 kinematic parameters: a number (fixed) or [lower, upper] (free)."""
+    if not isinstance(data, dict):
+        raise CaseError(path, key, "must be a mapping of the 14 kinematic parameters to a value or [lower, upper]")
+    unknown = sorted(set(map(str, data)) - set(KINEMATICS_KEYS))
+    if unknown:
+        raise CaseError(path, f"{key}.{unknown[0]}", "unknown key; allowed keys here: " + ", ".join(KINEMATICS_KEYS))
+    fixed, bounds = {}, {}
+    for name, (_, _, check) in KINEMATICS_KEYS.items():
+        full = f"{key}.{name}"
+        if name not in data or data[name] is None:
+            raise CaseError(path, full, "missing (required): a value (fixed) or [lower, upper] (free)")
+        value = data[name]
+        kind = "int" if name == "flapping_multiplier_N" else "float"
+        if isinstance(value, list):
+            if len(value) != 2:
+                raise CaseError(path, full, f"bounds must be [lower, upper], got {value!r}")
+            lo, hi = (_typed(path, full, v, kind) for v in value)
+            for v in (lo, hi):
+                ok, msg = check(v)
+                if not ok:
+                    raise CaseError(path, full, f"bound {msg}, got {v!r}")
+            if not lo < hi:
+                raise CaseError(path, full, f"lower bound must be below the upper bound, got {value!r}")
+            bounds[name] = (lo, hi)
+        else:
+            v = _typed(path, full, value, kind)
+            ok, msg = check(v)
+            if not ok:
+                raise CaseError(path, full, f"{msg}, got {value!r}")
+            fixed[name] = v
+    if not bounds:
+        raise CaseError(path, key, "no free parameter: give at least one as [lower, upper]")
+    return fixed, bounds
 
 
 def wing_from_mapping(path, data, prefix) -> model.Wing:
@@ -296,9 +374,13 @@ def load_case(path) -> Case:
     unknown = sorted(set(map(str, data)) - set(TOP_KEYS))
     if unknown:
         raise CaseError(path, unknown[0], "unknown key; allowed top-level keys: " + ", ".join(TOP_KEYS))
-    for key in ("insect", "kinematics"):
+    mode = data.get("mode", "evaluate")
+    if mode not in MODES:
+        raise CaseError(path, "mode", f"must be one of {', '.join(MODES)}, got {mode!r}")
+    needed = ("insect", "kinematics") if mode == "evaluate" else ("insect", "optimise")
+    for key in needed:
         if key not in data:
-            raise CaseError(path, key, "missing (required)")
+            raise CaseError(path, key, f"missing (required for mode '{mode}')")
     name = data.get("name", Path(path).stem)
     if not isinstance(name, str) or not name:
         raise CaseError(path, "name", "must be a non-empty string")
@@ -317,7 +399,15 @@ def load_case(path) -> Case:
         raise CaseError(path, "insect.wing", "missing (required)")
     wing = wing_from_mapping(path, insect_data["wing"], "insect.wing")
     flight = _section(path, data.get("flight"), "flight", {"speed_m_s": ("float", 0.0, _range(0, 100))})
-    params = kinematics_from_mapping(path, data["kinematics"])
+    optimise = None
+    if mode != "evaluate":
+        o = _section(path, data["optimise"], "optimise", OPTIMISE_KEYS)
+        fixed, bounds = o.pop("parameters")
+        optimise = OptimiseSettings(fixed=fixed, bounds=bounds, **o)
+        start = {k: (v if k in fixed else bounds[k][0]) for k, v in {**fixed, **bounds}.items()}
+        params = kinematics_from_mapping(path, data.get("kinematics") or start)
+    else:
+        params = kinematics_from_mapping(path, data["kinematics"])
     options = options_from_mapping(path, data.get("model"))
     res = _section(path, data.get("resolution"), "resolution", RESOLUTION_KEYS)
     eng = _section(path, data.get("engine"), "engine", ENGINE_KEYS)
@@ -327,4 +417,5 @@ def load_case(path) -> Case:
     return Case(name=name, path=str(path), insect=model.Insect(body_mass=body_mass * 1e-6, wing=wing),
                 flight=model.FlightCondition(speed=flight["speed_m_s"]), parameters=params,
                 options=options, resolution=model.Resolution(**res), engine=EngineSettings(**eng),
-                description=str(data.get("description", "")).strip(), compare_shapes=tuple(shapes), raw=data)
+                description=str(data.get("description", "")).strip(), compare_shapes=tuple(shapes), raw=data,
+                mode=mode, optimise=optimise)

@@ -48,9 +48,14 @@ def run_case(argv) -> int:
     ap.add_argument("--out", help="run folder (default: runs/<case name>)")
     ap.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     ap.add_argument("--pdf", action="store_true", help="also write each figure as PDF")
+    ap.add_argument("--resume", metavar="DIR", help="continue the interrupted optimisation in DIR")
     args = ap.parse_args(argv)
     case = load_case(args.case)
-    out_dir = Path(args.out) if args.out else Path("runs") / case.name
+    out_dir = Path(args.resume or args.out or Path("runs") / case.name)
+    if case.mode != "evaluate":
+        return _run_optimisation(case, out_dir, args)
+    if args.resume:
+        raise CaseError(args.case, "mode", "--resume applies to optimisation cases (mode: hover or level)")
     from .evaluation import run_evaluation
 
     summary = run_evaluation(case, out_dir, _engine_for(case.engine), figures=not args.no_figures)
@@ -59,6 +64,31 @@ def run_case(argv) -> int:
 
         evaluation_figures(out_dir, pdf=True)
     _print_summary(summary, out_dir)
+    return 0
+
+
+def _run_optimisation(case, out_dir, args) -> int:
+    from .optimisation import run_optimisation
+
+    try:
+        s = run_optimisation(case, out_dir, _engine_for(case.engine), resume=bool(args.resume),
+                             figures=not args.no_figures)
+    except (FileNotFoundError, ValueError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    if s["stop_reason"] == "interrupted":
+        print(f"interrupted after iteration {s['iterations']}; checkpoint in {out_dir}/checkpoint.npz\n"
+              f"continue with: python -m taichi_flap {case.path} --resume {out_dir}", file=sys.stderr)
+        return 130
+    p = s["power_to_weight_W_per_kg"]
+    print(f"case {s['case']} ({s['flight_mode']['mode']}, V = {s['speed_m_s']} m/s): {s['stop_reason']} after "
+          f"{s['iterations']} iterations, {s['evaluations']} evaluations in {s['wall_time_s']:.1f} s "
+          f"({s['evaluations_per_s']:.0f} eval/s)")
+    print(f"  optimum on the full grid: L/W = {s['lift_to_weight']:.4f}, T/W = {s['thrust_to_weight']:.4f}, "
+          f"P/W = {p['total']:.3f} W/kg (aero {p['aero']:.3f}, inertial {p['inertial']:.3f}); "
+          f"{'feasible' if s['feasible_at_full_resolution'] else 'NOT feasible'} on the full grid")
+    print("  kinematics: " + ", ".join(f"{k} = {v:.4g}" for k, v in s["optimum_kinematics"].items()))
+    print(f"  wrote {out_dir}/summary.json, history.csv, checkpoint.npz, figures/, optimum/")
     return 0
 
 

@@ -51,19 +51,18 @@ def init_taichi(arch: str = "cpu", precision: str = "f64", threads: int | None =
     kwargs = dict(default_fp=fp, default_ip=ti.i32, offline_cache=True, log_level=ti.WARN)
     if threads:
         kwargs["cpu_max_num_threads"] = int(threads)
-    actual = "cpu"
     if arch == "gpu":
         try:
-            ti.init(arch=ti.cuda, **kwargs)
-            actual = "cuda"
-        except Exception as exc:  # no CUDA device or driver
-            print(f"taichi_flap: arch 'gpu' asked for but CUDA is not available ({exc}); using the CPU",
-                  file=sys.stderr)
+            ti.init(arch=ti.cuda, **kwargs)  # Taichi itself falls back to the CPU without CUDA
+        except Exception as exc:  # a broken driver: start on the CPU instead
+            print(f"taichi_flap: CUDA failed to start ({exc}); using the CPU", file=sys.stderr)
             ti.init(arch=ti.cpu, **kwargs)
     else:
         ti.init(arch=ti.cpu, **kwargs)
-    if ti.lang.impl.current_cfg().arch != ti.cpu:
-        actual = "cuda"
+    actual = "cuda" if ti.lang.impl.current_cfg().arch == ti.cuda else "cpu"
+    if arch == "gpu" and actual != "cuda":
+        print("taichi_flap: arch 'gpu' asked for but no CUDA device is available; running on the CPU",
+              file=sys.stderr)
     _TAICHI_STATE.update(wanted=wanted, actual_arch=actual, precision=precision,
                          dtype=np.float64 if precision == "f64" else np.float32)
     return _TAICHI_STATE
@@ -105,6 +104,7 @@ class Engine:
         consts[b.C_FLOOR] = ind.tolerance_floor
         consts[b.C_A0] = ind.initial
         consts[b.C_ALIM] = ind.limit
+        consts[b.C_DR] = wing.span / n_span
         opts = np.zeros(b.N_OPTS, dtype=np.int32)
         opts[b.O_INDUCED] = int(bool(options.induced_flow))
         opts[b.O_TIPLOSS] = int(bool(options.tip_loss))
@@ -136,7 +136,7 @@ class Engine:
         steps = np.zeros((n_p, n_t, b.N_STEP), dtype=self._dtype)
         history = np.zeros((n_t, b.N_HIST) if histories else (1, b.N_HIST), dtype=self._dtype)
         b.evaluate_swarm(params, r.astype(self._dtype), c.astype(self._dtype),
-                         mass_per_span.astype(self._dtype), float(dr), n_t, consts, opts, steps, history)
+                         mass_per_span.astype(self._dtype), n_t, consts, opts, steps, history)
         reduced = np.zeros((n_p, b.N_REDUCED), dtype=self._dtype)
         b.reduce_cycle(steps, int(options.negative_power == "positive_part"), reduced)
         return self._results(reduced, steps, history, params, insect, flight, n_s, n_t, histories)
@@ -161,6 +161,8 @@ class Engine:
             "induction_not_converged_fraction": red[:, b.R_NOTCONV] / n_el,
             "induction_limited_fraction": red[:, b.R_LIMITED] / n_el,
             "induction_degenerate_fraction": red[:, b.R_DEGEN] / n_el,
+            # engine only: sweeps actually computed (the 2-cycle shortcut skips the rest)
+            "induction_sweeps_per_element_step": red[:, b.R_SWEEPS] / n_el,
         }
         if histories:
             st = steps.astype(np.float64)

@@ -72,7 +72,7 @@ def evaluate_case(case: Case, engine, histories=True):
     return on, off
 
 
-def run_evaluation(case: Case, out_dir, engine, figures=True) -> dict:
+def run_evaluation(case: Case, out_dir, engine, figures=True, fig_dir=None) -> dict:
     """Evaluate the case and write its run folder; returns the summary dict."""
     out_dir = Path(out_dir)
     t0 = time.perf_counter()
@@ -106,8 +106,8 @@ def run_evaluation(case: Case, out_dir, engine, figures=True) -> dict:
     if figures:
         from .plots import evaluation_figures
 
-        summary_figs = evaluation_figures(out_dir)
-        summary["figures"] = [str(p.relative_to(out_dir)) for p in summary_figs]
+        summary_figs = evaluation_figures(out_dir, fig_dir=fig_dir)
+        summary["figures"] = [str(p) for p in summary_figs]
         write_json(out_dir / "summary.json", summary)
     return summary
 

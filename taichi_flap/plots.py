@@ -48,7 +48,7 @@ def _save(fig, path, pdf=False):
     return path
 
 
-def evaluation_figures(run_dir, pdf=False) -> list:
+def evaluation_figures(run_dir, pdf=False, fig_dir=None) -> list:
     """L/W, power, angle of attack, induction factors and wing-tip path of an evaluation run."""
     plt = _plt()
     run_dir = Path(run_dir)
@@ -56,7 +56,7 @@ def evaluation_figures(run_dir, pdf=False) -> list:
     h = read_csv(run_dir / "history.csv")
     name = s["case"]
     x = h["cycle_fraction"]
-    fig_dir = run_dir / "figures"
+    fig_dir = Path(fig_dir) if fig_dir else run_dir / "figures"
     out = []
 
     fig, ax = plt.subplots()
@@ -105,3 +105,25 @@ def evaluation_figures(run_dir, pdf=False) -> list:
     fig.suptitle(f"{name}: wing-tip path relative to the wing base")
     out.append(_save(fig, fig_dir / "tip_path.png", pdf))
     return out
+
+
+def convergence_figure(run_dir, pdf=False) -> Path:
+    """Best P/W and its L/W against the iteration, as Figure 3-12, plus the feasible fraction."""
+    plt = _plt()
+    run_dir = Path(run_dir)
+    s = read_json(run_dir / "summary.json")
+    h = read_csv(run_dir / "history.csv")
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 5.6), sharex=True)
+    it = h["iteration"]
+    feas = h["best_feasible"] > 0.5
+    a1.plot(it, h["best_power_to_weight_W_per_kg"], color="C1", label="best P/W")
+    a1.plot(it[~feas], h["best_power_to_weight_W_per_kg"][~feas], "x", color="C3", ms=3,
+            label="best still infeasible")
+    a1.set(ylabel="P/W (W/kg)", title=f"{s['case']}: swarm optimisation (search grid)")
+    a1.legend()
+    a2.plot(it, h["best_lift_to_weight"], color="C0", label="L/W of the best")
+    a2.axhline(s["constraints"]["lift_to_weight_min"], color="0.5", lw=0.8, ls="--", label="L/W constraint")
+    a2.plot(it, h["feasible_fraction"], color="C2", ls=":", label="feasible fraction of the swarm")
+    a2.set(xlabel="iteration (-)", ylabel="L/W, fraction (-)")
+    a2.legend(fontsize=8)
+    return _save(fig, run_dir / "figures" / "convergence.png", pdf)

@@ -1,0 +1,54 @@
+name: hawkmoth_level_V3_opt
+description: >
+  Hawk moth, level flight at 3 m/s: minimise P/W subject to L/W >= 1, T/W >= 0 (no body drag) and P/W <= 90 W/kg
+  (thesis 3.4, 4.1). Bounds of Table 3-7 at V = 3 m/s; f and the weaving phase are fixed as in
+  the table. The swarm searches on a 40 x 400 grid (L/W and P/W within 0.5 % of 100 x 1000 for
+  90 % of random kinematics, see docs/PERFORMANCE.md) and the optimum is re-evaluated on 100 x 1000.
+mode: level
+insect:                      # Appendix A, Table 5-1; coefficients Table 3-4
+  body_mass_mg: 1648.0
+  wing:
+    span_mm: 51.9
+    mean_chord_mm: 18.26
+    mass_mg: 47.0
+    thickness_mm: 0.1          # not given in the thesis (docs/MODEL.md section 2)
+    shape: tear_drop           # Eq. 3-1
+    drag_coefficient_0: 0.07
+    drag_coefficient_90: 3.06
+    rotational_coefficient: 3.141592653589793
+    viscous_torque_mu1: 0.2
+    viscous_torque_mu2: 0.2
+    # translational_coefficient is derived from Eq. 3-19 (1.631 for this wing)
+flight:
+  speed_m_s: 3.0
+optimise:
+  parameters:                  # Table 3-7: a value is fixed, [lower, upper] is free
+    frequency_hz: 25.0
+    stroke_plane_angle_deg: [41.4, 43.5]
+    weaving_amplitude_deg: [51.25, 55.15]
+    flapping_amplitude_deg: [1.0, 20.0]
+    pitching_amplitude_deg: [1.0, 90.0]
+    weaving_offset_deg: [-30.0, 30.0]
+    flapping_offset_deg: [-30.0, 30.0]
+    pitching_offset_deg: [-90.0, 90.0]
+    weaving_phase_deg: 90.0
+    flapping_phase_deg: [-180.0, 180.0]
+    pitching_phase_deg: [-180.0, 180.0]
+    weaving_shape_K: [0.01, 1.0]
+    flapping_multiplier_N: [1, 2]
+    pitching_shape_C_eta: [0.01, 5.0]
+  seed: 1
+  particles_per_dimension: 10  # 3.4.2: 10 particles per optimised parameter
+  max_iterations: 1000         # 3.4.1: 1000 iterations or 1e-4, whichever comes first
+  tolerance: 1.0e-4
+  window: 50
+  checkpoint_every: 5
+  lift_to_weight_min: 1.0
+  available_power_W_per_kg: 90.0
+  body_drag_to_weight: 0.0
+  search_resolution:
+    span_elements: 40
+    time_steps: 400
+resolution:                    # the optimum is re-evaluated on the thesis grid
+  span_elements: 100
+  time_steps: 1000

@@ -1,0 +1,56 @@
+"""Stage kernels for the microbenchmarks: each runs a prefix of `evaluate_swarm`'s work with the
+same `ti.func`s, so the cost of a stage is the difference between consecutive prefixes.
+
+They write one checksum per (particle, step), so the compiler cannot drop the work."""
+import taichi as ti
+
+from .bemt import (C_A0, C_ALIM, C_CD0, C_CD90, C_CT, C_FLOOR, C_NWING, C_SPAN, C_SPEED, C_TOL, O_ALPHA,
+                   O_DERIV, O_DIRECTION, O_FRAME, O_MAXIT, O_PITCHSIGN, O_TIPLOSS, PI, rotation_beta,
+                   solve_induction, step_kinematics, stroke_to_wing)
+
+
+@ti.kernel
+def kinematics_only(params: ti.types.ndarray(), n_time: ti.i32, opts: ti.types.ndarray(),
+                    out: ti.types.ndarray()):
+    """Angles, finite-difference (or exact) rates and span-vector derivatives per time step."""
+    n_particles = params.shape[0]
+    for idx in range(n_particles * n_time):
+        p = idx // n_time
+        i = idx % n_time
+        prm = ti.Vector([params[p, j] for j in ti.static(range(14))])
+        phi, theta, eta, dphi, dtheta, deta, ddeta, e_hat, de, dde = step_kinematics(
+            prm, i, n_time, opts[O_FRAME], 1.0 * opts[O_PITCHSIGN], opts[O_DERIV])
+        out[p, i] = phi + theta + eta + dphi + dtheta + deta + ddeta + e_hat.sum() + de.sum() + dde.sum()
+
+
+@ti.kernel
+def kinematics_and_induction(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.types.ndarray(),
+                             n_time: ti.i32, consts: ti.types.ndarray(), opts: ti.types.ndarray(),
+                             out: ti.types.ndarray()):
+    """Kinematics plus the induction solve of every element (no forces)."""
+    n_particles = params.shape[0]
+    n_span = r.shape[0]
+    for idx in range(n_particles * n_time):
+        p = idx // n_time
+        i = idx % n_time
+        prm = ti.Vector([params[p, j] for j in ti.static(range(14))])
+        frame = opts[O_FRAME]
+        phi, theta, eta, dphi, dtheta, deta, ddeta, e_hat, de, dde = step_kinematics(
+            prm, i, n_time, frame, 1.0 * opts[O_PITCHSIGN], opts[O_DERIV])
+        Q = stroke_to_wing(phi, theta, frame) @ rotation_beta(prm[1])
+        direction = -1.0
+        if opts[O_DIRECTION] == 1:
+            direction = 1.0
+        q_de = Q @ de
+        q_vf = Q @ ti.Vector([0.0, direction * consts[C_SPEED], 0.0])
+        c_eta, s_eta = ti.cos(eta), ti.sin(eta)
+        acc = 0.0
+        for k in range(n_span):
+            Vw = r[k] * q_de + q_vf
+            sigma = consts[C_NWING] * chord[k] / (2.0 * PI * r[k])
+            a, ap, it, conv, lim, deg, sw = solve_induction(
+                Vw[1], Vw[2], c_eta, s_eta, eta, r[k] / consts[C_SPAN], sigma, consts[C_CT], consts[C_CD0],
+                consts[C_CD90], consts[C_NWING], consts[C_TOL], consts[C_FLOOR], consts[C_A0], consts[C_ALIM],
+                opts[O_MAXIT], opts[O_TIPLOSS], opts[O_ALPHA])
+            acc += a + ap
+        out[p, i] = acc

@@ -1,0 +1,240 @@
+"""Kernel microbenchmarks and the NumPy reference on the same workload (`python -m taichi_flap bench`).
+
+Workload: the hawk moth with Table 4-1 hover kinematics, a batch of P parameter sets jittered
+(seeded) within ±2 % of the Table 3-7 ranges, default model settings, induced flow on.
+
+Stages (each Taichi stage is the difference of two prefix kernels, see kernels/stages.py):
+  kinematics       angles, finite-difference rates, span-vector derivatives per time step
+  induction        the fixed-point induction solve of every element-step
+  forces+moments   element forces, span sums, moments and per-step power (fused kernel, no induction)
+  reductions       the cycle means (reduce_cycle)
+  whole            Engine.evaluate with induced flow, everything included
+
+FLOP estimate: hand counts of the operations in the formulas (transcendental functions counted
+as 20 flops, sqrt and division as 1), multiplied by the work actually done (the number of induction
+sweeps is measured). The same count is used for the reference, so the ratio of GFLOP/s equals the
+speed ratio. Peak: cores × clock × double-precision flops per cycle (16 with AVX2+FMA, 32 with
+AVX-512), from /proc/cpuinfo; an estimate, not a measurement.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import statistics
+import time
+
+import numpy as np
+
+from . import model
+
+FLOPS_KINEMATICS_PER_STEP = 1500  # 4 angle sets (~156 each) + 4 span directions (~210 each) + FD
+FLOPS_FRAMES_PER_STEP = 400  # T, R_beta, Q, omega, back-rotations, moments and power per step
+FLOPS_PER_SWEEP = 130  # one induction update (steps 1-8 of 3.2.3), tip loss included
+FLOPS_FORCES_PER_ELEMENT = 160  # blade-frame flow, circulation, added mass, drag, inertia, sums
+
+HOVER = [26.3, 14.13, 61.02, 2.23, 57.20, -23.59, 18.41, 90, 90, 70.36, 180, 0.78, 2, 2.15]
+RANGES = [0, 4.7, 2.4, 19, 89, 60, 60, 180, 0, 360, 360, 0.99, 0, 4.99]
+
+
+def workload(n_particles: int, seed: int = 2016) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    base = np.array(HOVER, float)
+    jitter = rng.uniform(-0.02, 0.02, (n_particles, model.N_PARAMETERS)) * np.array(RANGES)
+    x = base[None, :] + jitter
+    x[:, 11] = np.clip(x[:, 11], 0.01, 1.0)
+    x[:, 1:11] *= math.pi / 180.0
+    return x
+
+
+def hawkmoth() -> model.Insect:
+    return model.Insect(body_mass=1648e-6, wing=model.Wing(span=0.0519, mean_chord=0.01826, mass=47e-6))
+
+
+def cpu_peak_gflops(threads: int):
+    """(description, peak GFLOP/s) from /proc/cpuinfo: threads x MHz x flops/cycle."""
+    name, mhz, flags = platform.processor() or "unknown CPU", None, ""
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                key, _, val = line.partition(":")
+                key = key.strip()
+                if key == "model name" and name in ("", "unknown CPU", platform.processor()):
+                    name = val.strip()
+                elif key == "cpu MHz" and mhz is None:
+                    mhz = float(val)
+                elif key == "flags" and not flags:
+                    flags = val
+    except OSError:
+        pass
+    per_cycle = 32 if " avx512f" in flags else (16 if " fma" in flags and " avx2" in flags else 4)
+    if mhz is None:
+        return name, None, per_cycle
+    return name, threads * mhz * 1e-3 * per_cycle, per_cycle
+
+
+def _median_time(fn, repeats: int) -> float:
+    fn()  # warm-up (compilation, caches)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def run(n_particles=140, n_span=100, n_time=1000, repeats=5, ref_particles=4, ref_repeats=1,
+        arch="cpu", precision="f64", threads=None) -> dict:
+    from .engine import Engine
+    from . import reference
+
+    engine = Engine(arch=arch, precision=precision, threads=threads)
+    from .kernels import bemt, stages
+
+    insect, flight, opts = hawkmoth(), model.FlightCondition(0.0), model.ModelOptions()
+    off = model.ModelOptions(induced_flow=False)
+    res = model.Resolution(n_span, n_time)
+    params = workload(n_particles)
+    dtype = engine._dtype
+    p_dev = params.astype(dtype)
+    r, dr, c = model.span_stations(insect.wing, n_span)
+    consts, codes = engine._constants(insect, flight, opts, n_span)
+    r_d, c_d = r.astype(dtype), c.astype(dtype)
+    out = np.zeros((n_particles, n_time), dtype=dtype)
+    steps = np.zeros((n_particles, n_time, bemt.N_STEP), dtype=dtype)
+    red = np.zeros((n_particles, bemt.N_REDUCED), dtype=dtype)
+
+    def sync():
+        import taichi as ti
+
+        ti.sync()
+
+    t_kin = _median_time(lambda: (stages.kinematics_only(p_dev, n_time, codes, out), sync()), repeats)
+    t_kin_ind = _median_time(lambda: (stages.kinematics_and_induction(p_dev, r_d, c_d, n_time, consts, codes,
+                                                                      out), sync()), repeats)
+    t_fused_off = _median_time(lambda: engine.evaluate(params, insect, flight, off, res), repeats)
+    whole = {}
+    t_whole = _median_time(lambda: whole.update(engine.evaluate(params, insect, flight, opts, res)), repeats)
+    b_steps = engine.evaluate(params[:1], insect, flight, opts, res)  # noqa: F841 (keeps shapes warm)
+    steps[:] = 1.0
+    t_red = _median_time(lambda: (bemt.reduce_cycle(steps, 0, red), sync()), repeats)
+    sweeps = float(np.mean(whole["induction_sweeps_per_element_step"]))
+
+    # NumPy reference on a sub-batch (its cost is linear in the batch), same workload
+    n_ref = min(ref_particles, n_particles)
+    rp = params[:n_ref]
+    t_ref_on = _median_time(lambda: reference.evaluate(rp, insect, flight, opts, res), ref_repeats)
+    t_ref_off = _median_time(lambda: reference.evaluate(rp, insect, flight, off, res), ref_repeats)
+    t_ref_kin = _median_time(lambda: reference_kinematics(rp, n_time, opts), ref_repeats)
+    ref_steps = np.ones((n_ref, n_time))
+    t_ref_red = _median_time(lambda: [reference._trapz_mean(np.abs(ref_steps)) for _ in range(7)], ref_repeats)
+    ref_check = reference.evaluate(rp, insect, flight, opts, res)
+    agree = max(float(np.max(np.abs(ref_check[k] - whole[k][:n_ref]) /
+                             np.maximum(np.abs(ref_check[k]), 1e-300)))
+                for k in ("lift_to_weight", "power_total_per_kg"))
+
+    el_steps = n_time * n_span
+    flops = {
+        "kinematics": n_time * FLOPS_KINEMATICS_PER_STEP,
+        "induction": el_steps * sweeps * FLOPS_PER_SWEEP,
+        "forces+moments": n_time * FLOPS_FRAMES_PER_STEP + el_steps * FLOPS_FORCES_PER_ELEMENT,
+        "reductions": n_time * 7 * 3,
+    }
+    flops["whole"] = sum(flops.values())
+    stage_times = {  # seconds for the whole batch
+        "kinematics": (t_kin, t_ref_kin),
+        "induction": (max(t_kin_ind - t_kin, 0.0), max(t_ref_on - t_ref_off, 0.0)),
+        "forces+moments": (max(t_fused_off - t_kin - t_red, 0.0), max(t_ref_off - t_ref_kin - t_ref_red, 0.0)),
+        "reductions": (t_red, t_ref_red),
+        "whole": (t_whole, t_ref_on),
+    }
+    threads_used = threads or os.cpu_count()
+    cpu, peak, per_cycle = cpu_peak_gflops(threads_used)
+    rows = []
+    for stage, (t_eng, t_ref) in stage_times.items():
+        per_eval_eng = t_eng / n_particles
+        per_eval_ref = t_ref / n_ref
+        gflops = flops[stage] / per_eval_eng / 1e9 if per_eval_eng > 0 else None
+        rows.append({
+            "stage": stage,
+            "batch": f"{n_particles} x {n_time} x {n_span}",
+            "median_s": t_eng,
+            "evaluations_per_s": 1.0 / per_eval_eng if per_eval_eng > 0 else None,
+            "reference_batch": f"{n_ref} x {n_time} x {n_span}",
+            "reference_median_s": t_ref,
+            "reference_evaluations_per_s": 1.0 / per_eval_ref if per_eval_ref > 0 else None,
+            "ratio_to_reference": per_eval_ref / per_eval_eng if per_eval_eng > 0 and per_eval_ref > 0 else None,
+            "gflops": gflops,
+            "percent_of_peak": 100.0 * gflops / peak if gflops and peak else None,
+        })
+    return {
+        "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+        "cpu": cpu, "threads": threads_used, "arch": engine.arch, "precision": precision,
+        "peak_gflops_estimate": peak, "flops_per_cycle_assumed": per_cycle,
+        "induction_sweeps_per_element_step": sweeps,
+        "engine_vs_reference_max_relative_difference": agree,
+        "rows": rows,
+    }
+
+
+def reference_kinematics(params, n_t, options):
+    """The reference's kinematic stage alone (angles, frames, finite differences)."""
+    from . import reference as R
+
+    names = ("f", "beta", "phi_m", "theta_m", "eta_m", "phi_0", "theta_0", "eta_0",
+             "Phi_phi", "Phi_theta", "Phi_eta", "K", "N", "C_eta")
+    p = {k: params[:, i:i + 1] for i, k in enumerate(names)}
+    dt = 1.0 / (p["f"] * (n_t - 1))
+    t = np.arange(n_t)[None, :] * dt
+    phi, theta, eta = R._angles(p, t, float(options.pitch_phase_sign))
+    Q = R._stroke_to_wing(phi, theta, options.frame_order) @ R._rot_beta(p["beta"][:, 0])[:, None]
+    e_hat = Q[..., 0, :]
+    return (R._fd_first(phi, dt), R._fd_first(theta, dt), R._fd_first(eta, dt), R._fd_second(eta, dt),
+            R._fd_first(e_hat, dt[:, :, None]), R._fd_second(e_hat, dt[:, :, None]))
+
+
+def format_table(result) -> str:
+    head = (f"CPU: {result['cpu']} | threads {result['threads']} | arch {result['arch']} | "
+            f"{result['precision']} | {result['date']}\n"
+            f"peak estimate {result['peak_gflops_estimate'] or float('nan'):.0f} GFLOP/s "
+            f"({result['flops_per_cycle_assumed']} DP flops/cycle/core) | induction sweeps per "
+            f"element-step {result['induction_sweeps_per_element_step']:.2f} | engine vs reference "
+            f"max rel. difference {result['engine_vs_reference_max_relative_difference']:.1e}\n")
+    cols = f"{'stage':<15} {'batch (PxTxS)':<17} {'median s':>9} {'eval/s':>9} {'ref eval/s':>10} " \
+           f"{'ratio':>8} {'GFLOP/s':>8} {'% peak':>7}"
+    lines = [head + cols]
+    for r in result["rows"]:
+        def f(x, fmt):
+            return format(x, fmt) if x is not None else "-"
+        lines.append(f"{r['stage']:<15} {r['batch']:<17} {f(r['median_s'], '9.4f')} "
+                     f"{f(r['evaluations_per_s'], '9.1f')} {f(r['reference_evaluations_per_s'], '10.2f')} "
+                     f"{f(r['ratio_to_reference'], '8.1f')} {f(r['gflops'], '8.2f')} {f(r['percent_of_peak'], '7.1f')}")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m taichi_flap bench", description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="small batch and grid (finishes in well under a minute)")
+    ap.add_argument("--particles", type=int, default=140)
+    ap.add_argument("--span", type=int, default=100)
+    ap.add_argument("--steps", type=int, default=1000)
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--reference-particles", type=int, default=4,
+                    help="batch for the NumPy reference (its cost per evaluation does not depend on it)")
+    ap.add_argument("--arch", choices=("cpu", "gpu"), default="cpu")
+    ap.add_argument("--precision", choices=("f64", "f32"), default="f64")
+    ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--json", help="write the figures to this JSON file")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.particles, args.span, args.steps, args.repeats = 28, 40, 400, 3
+    result = run(args.particles, args.span, args.steps, args.repeats, args.reference_particles, 1,
+                 args.arch, args.precision, args.threads)
+    print(format_table(result))
+    if args.json:
+        from .results import write_json
+
+        write_json(args.json, result)
+    return 0

@@ -1,0 +1,230 @@
+"""Optimise the wing kinematics of a case (thesis 3.4): the case and its flight mode join the
+engine (aerodynamics) and the PSO (which knows nothing of aerodynamics).
+
+Run folder: summary.json, history.csv (per iteration), checkpoint.npz (+ run.json, the case it
+belongs to), figures/ (convergence, and the cycle figures of the optimum), optimum/ (the optimum
+evaluated on the full grid, as an evaluation run folder).
+
+Multi-fidelity: the swarm searches on `optimise.search_resolution` (default: the case's
+resolution) and the optimum is re-evaluated on the case's resolution (100 x 1000 by default);
+both sets of figures are reported.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+import hashlib
+import json
+import math
+from pathlib import Path
+import sys
+import time
+
+import numpy as np
+
+from . import __version__, model, pso
+from .case import KINEMATICS_KEYS, Case, parameters_to_case_units
+from .evaluation import figures_of, run_evaluation, settings_of
+from .flight import FlightMode, propulsive_efficiency
+from .results import read_csv, write_csv, write_json
+
+HISTORY_COLUMNS = ("iteration", "evaluations", "wall_time_s", "best_cost", "best_violation", "best_feasible",
+                   "best_lift_to_weight", "best_thrust_to_weight", "best_power_to_weight_W_per_kg",
+                   "feasible_fraction")
+
+
+class ParameterSpace:
+    """Free parameters (the PSO's dimensions, in case units) <-> the full 14-vector in SI."""
+
+    def __init__(self, settings):
+        self.settings = settings
+        self.free = [k for k in KINEMATICS_KEYS if k in settings.bounds]
+        lower = np.array([settings.bounds[k][0] for k in self.free], float)
+        upper = np.array([settings.bounds[k][1] for k in self.free], float)
+        integers = {}
+        if "flapping_multiplier_N" in self.free:
+            lo, hi = settings.bounds["flapping_multiplier_N"]
+            integers[self.free.index("flapping_multiplier_N")] = tuple(range(int(lo), int(hi) + 1))
+        self.problem = pso.Problem(lower=lower, upper=upper, integers=integers, names=tuple(self.free))
+        base = np.zeros(model.N_PARAMETERS)
+        for key, value in settings.fixed.items():
+            index, factor, _ = KINEMATICS_KEYS[key]
+            base[index] = value * factor
+        self._base = base
+        self._index = np.array([KINEMATICS_KEYS[k][0] for k in self.free])
+        self._factor = np.array([KINEMATICS_KEYS[k][1] for k in self.free])
+
+    def to_si(self, X) -> np.ndarray:
+        X = np.atleast_2d(X)
+        out = np.repeat(self._base[None, :], X.shape[0], axis=0)
+        out[:, self._index] = X * self._factor
+        return out
+
+
+def _fingerprint(case: Case) -> str:
+    raw = dict(case.raw)
+    for key in ("engine",):  # how it runs does not change what it computes
+        raw.pop(key, None)
+    return hashlib.sha256(json.dumps(raw, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def flight_mode_of(case: Case) -> FlightMode:
+    o = case.optimise
+    return FlightMode(name=case.mode, speed=case.flight.speed, lift_to_weight_min=o.lift_to_weight_min,
+                      available_power_W_per_kg=o.available_power_W_per_kg, body_drag_to_weight=o.body_drag_to_weight)
+
+
+class Progress:
+    """One status line per iteration on a terminal (overwritten), every few iterations otherwise."""
+
+    def __init__(self, total_iterations, stream=None, every=None):
+        self.stream = stream or sys.stdout
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.total = total_iterations
+        self.every = every or (1 if self.tty else max(1, total_iterations // 40))
+        self.t0 = time.perf_counter()
+        self.start_iteration = None
+
+    def update(self, row):
+        it = int(row["iteration"])
+        if self.start_iteration is None:
+            self.start_iteration = it
+            self.t0 = time.perf_counter()
+            self.evals0 = row["evaluations"]
+        elapsed = time.perf_counter() - self.t0
+        done = it - self.start_iteration
+        rate = (row["evaluations"] - self.evals0) / elapsed if elapsed > 0 and done > 0 else float("nan")
+        left = (self.total - it) * elapsed / done if done > 0 else float("nan")
+        eta = "-" if not math.isfinite(left) else (f"{left / 60:.1f} min" if left > 90 else f"{left:.0f} s")
+        line = (f"iteration {it:4d}/{self.total}  best P/W {row['best_power_to_weight_W_per_kg']:8.3f} W/kg  "
+                f"L/W {row['best_lift_to_weight']:.3f}  {'feasible' if row['best_feasible'] else 'INFEASIBLE'}  "
+                f"swarm feasible {100 * row['feasible_fraction']:5.1f} %  {rate:7.0f} eval/s  time left <= {eta}")
+        if self.tty:
+            self.stream.write("\r" + line)
+        elif it % self.every == 0 or it == self.total:
+            self.stream.write(line + "\n")
+        self.stream.flush()
+
+    def close(self):
+        if self.tty:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def run_optimisation(case: Case, out_dir, engine, resume=False, stream=None, figures=True) -> dict:
+    """Optimise, checkpointing to out_dir; with resume=True continue from out_dir/checkpoint.npz."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    o = case.optimise
+    space = ParameterSpace(o)
+    mode = flight_mode_of(case)
+    search_res = o.search_resolution or case.resolution
+    checkpoint = out_dir / "checkpoint.npz"
+    run_file = out_dir / "run.json"
+    fingerprint = _fingerprint(case)
+    state = None
+    history = []
+    if resume:
+        if not checkpoint.is_file():
+            raise FileNotFoundError(f"{checkpoint}: no checkpoint to resume from")
+        stored = json.loads(run_file.read_text()) if run_file.is_file() else {}
+        if stored.get("fingerprint") != fingerprint:
+            raise ValueError(f"{out_dir}: the checkpoint belongs to another case or settings "
+                             f"({stored.get('case_file', 'unknown')}); refusing to resume")
+        state = pso.load_checkpoint(checkpoint)
+        if (out_dir / "history.csv").is_file():
+            h = read_csv(out_dir / "history.csv")
+            history = [{k: h[k][i] for k in HISTORY_COLUMNS} for i in range(len(h["iteration"]))
+                       if h["iteration"][i] <= state.iteration]
+    else:
+        write_json(run_file, {"fingerprint": fingerprint, "case_file": case.path, "case": case.name})
+
+    cache = {}
+
+    def objective(X):
+        res = engine.evaluate(space.to_si(X), case.insect, case.flight, case.options, search_res)
+        cost, violation = mode.cost_and_violation(res)
+        for j in range(X.shape[0]):
+            cache[X[j].tobytes()] = (float(res["lift_to_weight"][j]), float(res["thrust_to_weight"][j]),
+                                     float(res["power_total_per_kg"][j]))
+        return cost, violation
+
+    progress = Progress(o.max_iterations, stream)
+
+    def callback(info: pso.IterationInfo):
+        key = info.best_position.tobytes()
+        if key not in cache:  # after a resume: the best was found before it
+            r = engine.evaluate(space.to_si(info.best_position), case.insect, case.flight, case.options, search_res)
+            cache[key] = (float(r["lift_to_weight"][0]), float(r["thrust_to_weight"][0]),
+                          float(r["power_total_per_kg"][0]))
+        lw, tw, pw = cache[key]
+        row = {"iteration": info.iteration, "evaluations": info.evaluations, "wall_time_s": info.wall_time,
+               "best_cost": info.best_cost, "best_violation": info.best_violation,
+               "best_feasible": int(info.feasible), "best_lift_to_weight": lw, "best_thrust_to_weight": tw,
+               "best_power_to_weight_W_per_kg": pw, "feasible_fraction": info.feasible_fraction}
+        history.append(row)
+        progress.update(row)
+        if len(cache) > 200_000:  # keep memory bounded; the best is re-evaluated if needed
+            cache.clear()
+            cache[key] = (lw, tw, pw)
+        if info.iteration % o.checkpoint_every == 0:
+            _write_history(out_dir, history)
+
+    n_particles = o.particles or o.particles_per_dimension * len(space.free)
+    t0 = time.perf_counter()
+    result = pso.PSO(objective, space.problem, n_particles=n_particles, max_iterations=o.max_iterations,
+                     tolerance=o.tolerance, window=o.window, seed=o.seed, checkpoint_path=checkpoint,
+                     checkpoint_every=o.checkpoint_every, callback=callback).run(state)
+    progress.close()
+    session_time = time.perf_counter() - t0
+    _write_history(out_dir, history)
+    best_si = space.to_si(result.best_position)[0]
+    summary = {
+        "package": "taichi_flap", "version": __version__, "kind": "optimisation",
+        "case": case.name, "case_file": case.path, "description": case.description,
+        "flight_mode": mode.describe(), "speed_m_s": case.flight.speed,
+        "constraints": {"lift_to_weight_min": o.lift_to_weight_min,
+                        "available_power_W_per_kg": o.available_power_W_per_kg,
+                        "body_drag_to_weight": o.body_drag_to_weight},
+        "stop_reason": result.stop_reason, "iterations": result.iterations, "evaluations": result.evaluations,
+        "particles": n_particles, "free_parameters": space.free,
+        "bounds": {k: list(v) for k, v in o.bounds.items()}, "fixed_parameters": o.fixed,
+        "seed": o.seed, "wall_time_s": result.wall_time, "session_wall_time_s": session_time,
+        "evaluations_per_s": result.evaluations / result.wall_time if result.wall_time > 0 else None,
+        "search_resolution": {"span_elements": search_res.span_elements, "time_steps": search_res.time_steps},
+        "optimum_kinematics": parameters_to_case_units(best_si),
+        "search_grid": {"best_cost": result.best_cost, "best_violation": result.best_violation,
+                        "feasible": result.feasible},
+        "settings": settings_of(case, engine),
+    }
+    if result.interrupted:
+        summary["note"] = "interrupted: resume with --resume"
+        write_json(out_dir / "summary.json", summary)
+        return summary
+    optimum = replace(case, parameters=best_si, mode="evaluate", optimise=None, compare_shapes=())
+    opt_summary = run_evaluation(optimum, out_dir / "optimum", engine, figures=figures,
+                                 fig_dir=out_dir / "figures" if figures else None)
+    for key in ("lift_to_weight", "thrust_to_weight", "power_to_weight_W_per_kg", "mean_lift_coefficient",
+                "mean_drag_coefficient", "induction", "induced_flow"):
+        summary[key] = opt_summary[key]
+    other = "without_induced_flow" if case.options.induced_flow else "with_induced_flow"
+    summary[other] = opt_summary[other]
+    full_cost, full_violation = mode.cost_and_violation(
+        {"lift_to_weight": np.array([summary["lift_to_weight"]]),
+         "thrust_to_weight": np.array([summary["thrust_to_weight"]]),
+         "power_total_per_kg": np.array([summary["power_to_weight_W_per_kg"]["total"]])})
+    summary["feasible_at_full_resolution"] = bool(full_violation[0] == 0)
+    summary["violation_at_full_resolution"] = float(full_violation[0])
+    if case.flight.speed > 0:
+        summary["propulsive_efficiency"] = float(propulsive_efficiency(
+            summary["thrust_to_weight"], summary["power_to_weight_W_per_kg"]["total"], case.flight.speed))
+    write_json(out_dir / "summary.json", summary)
+    if figures:
+        from .plots import convergence_figure
+
+        convergence_figure(out_dir)
+    return summary
+
+
+def _write_history(out_dir, history):
+    if history:
+        write_csv(Path(out_dir) / "history.csv", {k: np.array([float(r[k]) for r in history]) for k in HISTORY_COLUMNS})

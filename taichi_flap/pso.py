@@ -1,0 +1,615 @@
+"""Constriction particle-swarm optimiser with a ring topology (thesis 3.4.2, Eqs. 3-45, 3-46).
+
+This module knows nothing of aerodynamics; it needs NumPy only. It minimises a *batch*
+objective ``f(X) -> (cost, violation)``: ``X`` has shape ``(n_particles, n_dims)`` in the
+problem's own units, ``cost`` and ``violation`` are arrays of shape ``(n_particles,)``,
+``violation >= 0`` and ``violation == 0`` means feasible. One call per iteration evaluates the
+whole swarm (the Taichi engine evaluates all parameter sets of a swarm at once).
+
+Algorithm (one iteration; thesis Eqs. 3-45 and 3-46)::
+
+    v_jd <- chi * v_jd + U(0, phi/2) (p_jd - x_jd) + U(0, phi/2) (p_qd - x_jd)    (3-45)
+    x_jd <- x_jd + v_jd                                                         (3-46)
+
+with ``chi = 0.7298`` (the thesis's alpha_pso, Clerc's constriction coefficient) and
+``phi/2 = 1.4961`` (beta_pso = psi_pso / 2, psi_pso = 2.9922). Each ``U(0, phi/2)`` is drawn
+independently per particle and per dimension. ``p_j`` is particle j's personal best, ``p_q``
+the best personal best of its ring neighbourhood ``{j-1, j, j+1} (mod n)`` (lbest topology,
+"each particle has a bidirectional link with its neighbours").
+
+The rules this implementation fixes (the thesis does not state them):
+
+Feasibility rule (Deb's rule), used for personal, neighbourhood and global bests:
+    a feasible solution (violation == 0) beats an infeasible one; of two feasible solutions
+    the lower cost wins; of two infeasible solutions the lower violation wins. There are no
+    penalty weights. Ties keep the incumbent (a best is replaced only by a strictly better
+    solution); in a neighbourhood a tie prefers the particle itself, then j-1, then j+1.
+    A NaN cost is treated as +inf and a NaN violation as +inf (infinitely infeasible); a
+    negative violation breaks the objective's contract and raises ``ValueError``.
+
+Integer dimensions:
+    the swarm keeps a continuous position in ``[lower, upper]`` for each integer dimension,
+    but the objective is always called with that position rounded to the nearest *allowed*
+    value (for N in {1, 2}: 1 or 2; a position exactly half-way between two allowed values
+    goes to the larger one). Personal bests and the global best store the rounded value, so
+    Eq. 3-45 attracts the continuous position towards allowed values.
+
+Boundaries ("absorbing walls"):
+    each velocity component is first clamped to ``|v_d| <= vmax_d = upper_d - lower_d``;
+    after Eq. 3-46 a coordinate that left ``[lower_d, upper_d]`` is set to the bound it
+    crossed and its velocity component is set to zero. Every evaluated position therefore
+    lies inside the bounds. Dimensions with ``lower == upper`` are not allowed: a fixed
+    parameter takes no dimension and the caller removes it before optimising.
+
+Initialisation (iteration 0):
+    positions uniform in ``[lower, upper]``, velocities uniform in ``+-(upper - lower) / 2``;
+    the initial swarm is evaluated once and becomes the personal bests. ``iterations``
+    counts the Eq. 3-45/3-46 updates after that, so a run of ``t`` iterations has made
+    ``n_particles * (t + 1)`` evaluations and its history arrays have ``t + 1`` entries
+    (entry 0 is the initial swarm).
+
+Stopping:
+    after ``max_iterations`` iterations (default 1000), or when the best feasible cost has
+    improved by no more than a relative ``tolerance`` (default 1e-4) over the last
+    ``window`` iterations (default 50): ``c[t - window] - c[t] <= tolerance * |c[t - window]|``,
+    tested only once the global best was already feasible at iteration ``t - window``.
+    ``tolerance=None`` (or ``window=None``) switches that rule off.
+
+Reproducibility and checkpoints:
+    the random numbers come from ``numpy.random.Generator(PCG64(seed))``; the generator's
+    state is part of ``SwarmState`` and each iteration draws, in this fixed order, ``r1``
+    then ``r2`` (each ``(n_particles, n_dims)``, ``U(0, 1)`` scaled by phi/2). The same
+    problem and seed give a bit-identical result, and a run resumed from a checkpoint
+    (written between iterations) ends bit-identically to an uninterrupted one.
+
+Interruption:
+    a ``KeyboardInterrupt`` during ``PSO.run`` (inside the objective, the callback or between
+    iterations) does not propagate: the last *completed* iteration is checkpointed (when a
+    checkpoint path is set) and ``run`` returns a ``Result`` with ``stop_reason ==
+    'interrupted'`` (``result.interrupted`` is True) whose ``state`` can be resumed. (An
+    interrupt before the initial swarm has been evaluated propagates: there is nothing to keep.)
+    Any other exception from the objective or the callback propagates unchanged; the latest
+    periodic checkpoint remains valid.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import json
+import os
+from pathlib import Path
+import tempfile
+import time
+from typing import Callable, Mapping, Optional
+
+import numpy as np
+
+CHI = 0.7298  # alpha_pso, constriction coefficient (Eq. 3-45)
+PHI_HALF = 1.4961  # beta_pso = psi_pso / 2, psi_pso = 2.9922 (Eq. 3-45)
+
+DEFAULT_PARTICLES_PER_DIMENSION = 10  # "10 particles for each optimized parameter" (3.4.2)
+DEFAULT_MAX_ITERATIONS = 1000
+DEFAULT_TOLERANCE = 1e-4
+DEFAULT_WINDOW = 50
+DEFAULT_CHECKPOINT_EVERY = 5
+DEFAULT_SEED = 0
+
+STOP_REASONS = ("max_iterations", "tolerance", "interrupted")
+CHECKPOINT_FORMAT = "taichi_flap.pso.SwarmState/1"
+
+Objective = Callable[[np.ndarray], "tuple[np.ndarray, np.ndarray]"]
+
+
+# ----------------------------------------------------------------------------------------------
+# Problem description
+# ----------------------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """Search box and integer dimensions of a minimisation problem.
+
+    ``lower`` and ``upper`` give the bounds per dimension (problem units, ``lower < upper``
+    strictly). ``integers`` maps a dimension index to its allowed integer values, e.g.
+    ``{12: (1, 2)}`` for N in {1, 2}; the allowed values must lie within that dimension's
+    bounds and there must be at least two of them. ``names`` optionally labels the dimensions.
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+    integers: Mapping[int, tuple] = field(default_factory=dict)
+    names: Optional[tuple] = None
+
+    def __post_init__(self):
+        lower = np.array(self.lower, dtype=np.float64).reshape(-1)
+        upper = np.array(self.upper, dtype=np.float64).reshape(-1)
+        if lower.shape != upper.shape or lower.size == 0:
+            raise ValueError(f"lower and upper need the same, non-zero length; got {lower.size} and {upper.size}")
+        if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))):
+            raise ValueError("bounds must be finite")
+        fixed = np.flatnonzero(lower == upper)
+        if fixed.size:
+            raise ValueError(f"dimensions {fixed.tolist()} have lower == upper: a fixed parameter takes no "
+                             "dimension, remove it from the problem")
+        bad = np.flatnonzero(lower > upper)
+        if bad.size:
+            raise ValueError(f"dimensions {bad.tolist()} have lower > upper")
+        integers = {}
+        for dim, values in dict(self.integers).items():
+            dim = int(dim)
+            if not 0 <= dim < lower.size:
+                raise ValueError(f"integer dimension {dim} is outside 0..{lower.size - 1}")
+            vals = np.unique(np.asarray(values, dtype=np.float64))
+            if vals.size < 2:
+                raise ValueError(f"integer dimension {dim} needs at least two allowed values; got {values!r}")
+            if np.any(vals != np.round(vals)):
+                raise ValueError(f"integer dimension {dim} has non-integer allowed values {values!r}")
+            if vals[0] < lower[dim] or vals[-1] > upper[dim]:
+                raise ValueError(f"allowed values {vals.tolist()} of dimension {dim} are not within its bounds "
+                                 f"[{lower[dim]}, {upper[dim]}]")
+            integers[dim] = tuple(int(v) for v in vals)
+        if self.names is not None and len(self.names) != lower.size:
+            raise ValueError(f"{len(self.names)} names for {lower.size} dimensions")
+        lower.setflags(write=False)
+        upper.setflags(write=False)
+        object.__setattr__(self, "lower", lower)
+        object.__setattr__(self, "upper", upper)
+        object.__setattr__(self, "integers", dict(sorted(integers.items())))
+        object.__setattr__(self, "names", None if self.names is None else tuple(self.names))
+
+    @property
+    def n_dims(self) -> int:
+        return int(self.lower.size)
+
+    @property
+    def width(self) -> np.ndarray:
+        """``upper - lower``; also the velocity clamp vmax."""
+        return self.upper - self.lower
+
+    def to_allowed(self, positions: np.ndarray) -> np.ndarray:
+        """Return a copy of ``positions`` (shape ``(..., n_dims)``) with every integer dimension
+        rounded to its nearest allowed value (half-way goes to the larger value)."""
+        out = np.array(positions, dtype=np.float64, copy=True)
+        for dim, values in self.integers.items():
+            vals = np.asarray(values, dtype=np.float64)
+            midpoints = 0.5 * (vals[1:] + vals[:-1])
+            out[..., dim] = vals[np.searchsorted(midpoints, out[..., dim], side="right")]
+        return out
+
+
+# Alias: the issue speaks of a Problem/Bounds description.
+Bounds = Problem
+
+
+# ----------------------------------------------------------------------------------------------
+# Feasibility rule
+# ----------------------------------------------------------------------------------------------
+def better(cost_a, violation_a, cost_b, violation_b) -> np.ndarray:
+    """Deb's feasibility rule, element-wise: is solution a strictly better than solution b?
+
+    Feasible (violation == 0) beats infeasible; two feasible: lower cost; two infeasible:
+    lower violation. Equal solutions are not better (ties keep the incumbent).
+    """
+    cost_a, violation_a = np.asarray(cost_a), np.asarray(violation_a)
+    cost_b, violation_b = np.asarray(cost_b), np.asarray(violation_b)
+    feasible_a, feasible_b = violation_a == 0, violation_b == 0
+    return np.where(feasible_a & feasible_b, cost_a < cost_b,
+                    np.where(feasible_a | feasible_b, feasible_a, violation_a < violation_b))
+
+
+def _ring_bests(costs: np.ndarray, violations: np.ndarray) -> np.ndarray:
+    """Index q of the best personal best in each ring neighbourhood {j-1, j, j+1} (mod n)."""
+    n = costs.size
+    index = np.arange(n)
+    best = index.copy()
+    for neighbour in ((index - 1) % n, (index + 1) % n):
+        replace = better(costs[neighbour], violations[neighbour], costs[best], violations[best])
+        best = np.where(replace, neighbour, best)
+    return best
+
+
+def _best_index(costs: np.ndarray, violations: np.ndarray) -> int:
+    """Index of the best solution by Deb's rule (lowest index among equals)."""
+    infeasible = (violations != 0).astype(np.int8)
+    key = np.where(infeasible == 1, violations, costs)
+    return int(np.lexsort((np.arange(costs.size), key, infeasible))[0])
+
+
+# ----------------------------------------------------------------------------------------------
+# State, result, callback info
+# ----------------------------------------------------------------------------------------------
+@dataclass
+class SwarmState:
+    """Everything needed to continue a run bit-identically (written by ``save_checkpoint``).
+
+    Positions are the swarm's continuous positions; ``best_positions`` (personal bests) and
+    ``global_best_position`` hold the evaluated, rounded values. ``neighbour_best[j]`` is the
+    index q of particle j's best ring neighbour (recomputable from the personal bests).
+    ``iteration`` is the number of completed Eq. 3-45/3-46 updates (0: initial swarm only);
+    the history arrays have ``iteration + 1`` entries: the global best's cost and violation and
+    the feasible fraction of the current swarm after each iteration. ``rng_state`` is
+    ``Generator.bit_generator.state`` after the last completed iteration. ``elapsed`` is the
+    wall time (s) spent in ``initialise``/``step`` (objective included; callback and checkpoint
+    writing excluded) over all sessions so far; informative, not part of the algorithm.
+    """
+
+    positions: np.ndarray
+    velocities: np.ndarray
+    best_positions: np.ndarray
+    best_costs: np.ndarray
+    best_violations: np.ndarray
+    neighbour_best: np.ndarray
+    global_best_position: np.ndarray
+    global_best_cost: float
+    global_best_violation: float
+    iteration: int
+    evaluations: int
+    history_cost: np.ndarray
+    history_violation: np.ndarray
+    history_feasible_fraction: np.ndarray
+    rng_state: dict
+    elapsed: float = 0.0
+
+    @property
+    def n_particles(self) -> int:
+        return int(self.positions.shape[0])
+
+    @property
+    def n_dims(self) -> int:
+        return int(self.positions.shape[1])
+
+    @property
+    def feasible(self) -> bool:
+        """Whether the global best is feasible."""
+        return bool(self.global_best_violation == 0)
+
+
+@dataclass(frozen=True)
+class IterationInfo:
+    """What the per-iteration callback receives (for a progress display and history)."""
+
+    iteration: int
+    best_cost: float
+    best_violation: float
+    feasible_fraction: float  # of the current swarm (not of the personal bests)
+    evaluations: int
+    wall_time: float  # s, all sessions together (SwarmState.elapsed: steps incl. objective)
+    best_position: np.ndarray  # a copy, problem units, integer dimensions rounded
+
+    @property
+    def feasible(self) -> bool:
+        return bool(self.best_violation == 0)
+
+
+@dataclass
+class Result:
+    """Outcome of ``PSO.run``. ``best_*`` is the global best by Deb's rule; history arrays
+    have ``iterations + 1`` entries (entry 0: the initial swarm). ``state`` is the final
+    ``SwarmState`` (resume from it, e.g. after an interruption)."""
+
+    best_position: np.ndarray
+    best_cost: float
+    best_violation: float
+    feasible: bool
+    iterations: int
+    evaluations: int
+    stop_reason: str  # one of STOP_REASONS
+    history_cost: np.ndarray
+    history_violation: np.ndarray
+    history_feasible_fraction: np.ndarray
+    wall_time: float
+    state: SwarmState
+
+    @property
+    def interrupted(self) -> bool:
+        return self.stop_reason == "interrupted"
+
+
+# ----------------------------------------------------------------------------------------------
+# Checkpoints
+# ----------------------------------------------------------------------------------------------
+_ARRAY_FIELDS = ("positions", "velocities", "best_positions", "best_costs", "best_violations",
+                 "neighbour_best", "global_best_position", "history_cost", "history_violation",
+                 "history_feasible_fraction")
+
+
+def save_checkpoint(path, state: SwarmState) -> Path:
+    """Write ``state`` to the .npz file ``path`` atomically and return the path.
+
+    The data go to a temporary file in the same folder, which is flushed, fsync'ed and then
+    moved onto ``path`` with ``os.replace``: a reader sees either the old or the new
+    checkpoint, never a partial one, and no temporary file is left behind, even when the write
+    fails or is interrupted. The RNG state is stored JSON-encoded. ``path`` is used as given
+    (no ``.npz`` is appended).
+    """
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    folder.mkdir(parents=True, exist_ok=True)
+    arrays = {name: np.asarray(getattr(state, name)) for name in _ARRAY_FIELDS}
+    arrays.update(
+        format=np.array(CHECKPOINT_FORMAT),
+        global_best_cost=np.float64(state.global_best_cost),
+        global_best_violation=np.float64(state.global_best_violation),
+        iteration=np.int64(state.iteration),
+        evaluations=np.int64(state.evaluations),
+        elapsed=np.float64(state.elapsed),
+        rng_state=np.array(json.dumps(state.rng_state)),
+    )
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            np.savez(handle, **arrays)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    try:  # make the rename itself durable (POSIX; not possible everywhere)
+        dir_fd = os.open(folder, os.O_RDONLY)
+        try:
+            os.fsync(dir_fd)
+        finally:
+            os.close(dir_fd)
+    except OSError:
+        pass
+    return path
+
+
+def load_checkpoint(path) -> SwarmState:
+    """Read a ``SwarmState`` written by ``save_checkpoint``."""
+    with np.load(Path(path), allow_pickle=False) as data:
+        fmt = str(data["format"]) if "format" in data.files else "<none>"
+        if fmt != CHECKPOINT_FORMAT:
+            raise ValueError(f"{path}: not a PSO checkpoint (format {fmt!r}, expected {CHECKPOINT_FORMAT!r})")
+        arrays = {name: np.array(data[name]) for name in _ARRAY_FIELDS}
+        state = SwarmState(
+            **arrays,
+            global_best_cost=float(data["global_best_cost"]),
+            global_best_violation=float(data["global_best_violation"]),
+            iteration=int(data["iteration"]),
+            evaluations=int(data["evaluations"]),
+            elapsed=float(data["elapsed"]),
+            rng_state=json.loads(str(data["rng_state"])),
+        )
+    n, d = state.positions.shape
+    if (state.velocities.shape != (n, d) or state.best_positions.shape != (n, d)
+            or state.best_costs.shape != (n,) or state.best_violations.shape != (n,)
+            or state.global_best_position.shape != (d,)
+            or not (state.history_cost.shape == state.history_violation.shape
+                    == state.history_feasible_fraction.shape == (state.iteration + 1,))):
+        raise ValueError(f"{path}: inconsistent array shapes in the checkpoint")
+    return state
+
+
+# ----------------------------------------------------------------------------------------------
+# The optimiser
+# ----------------------------------------------------------------------------------------------
+def _generator(rng_state: dict) -> np.random.Generator:
+    bit_generator = np.random.PCG64()
+    bit_generator.state = rng_state
+    return np.random.Generator(bit_generator)
+
+
+class PSO:
+    """Constriction PSO with ring topology (thesis 3.4.2) for a batch objective.
+
+    Parameters
+    ----------
+    objective : callable ``f(X) -> (cost, violation)``, X of shape ``(n_particles, n_dims)``.
+    problem : ``Problem``.
+    n_particles : swarm size; default ``10 * n_dims`` (or the size of a state to resume).
+    max_iterations : number of Eq. 3-45/3-46 updates at most (default 1000).
+    tolerance, window : relative-improvement stopping rule (defaults 1e-4 over 50 iterations;
+        ``None`` switches it off). See the module docstring.
+    seed : seed of ``Generator(PCG64(seed))`` (default 0; None draws OS entropy, which is not
+        reproducible); ignored when resuming a state, whose RNG state is used instead.
+    checkpoint_path : .npz file to checkpoint to (None: no checkpoints).
+    checkpoint_every : checkpoint after every this many iterations (default 5; 0 or None: only
+        at the end and on interruption). A checkpoint is always written at the end.
+    callback : ``callback(IterationInfo)`` after the initial evaluation and each iteration.
+    """
+
+    def __init__(self, objective: Objective, problem: Problem, *, n_particles: Optional[int] = None,
+                 max_iterations: int = DEFAULT_MAX_ITERATIONS, tolerance: Optional[float] = DEFAULT_TOLERANCE,
+                 window: Optional[int] = DEFAULT_WINDOW, seed: Optional[int] = DEFAULT_SEED,
+                 checkpoint_path=None, checkpoint_every: Optional[int] = DEFAULT_CHECKPOINT_EVERY,
+                 callback: Optional[Callable[[IterationInfo], None]] = None):
+        if not isinstance(problem, Problem):
+            raise TypeError("problem must be a taichi_flap.pso.Problem")
+        if n_particles is not None and int(n_particles) < 1:
+            raise ValueError(f"n_particles must be >= 1; got {n_particles}")
+        if int(max_iterations) < 0:
+            raise ValueError(f"max_iterations must be >= 0; got {max_iterations}")
+        if tolerance is not None and not tolerance >= 0:
+            raise ValueError(f"tolerance must be >= 0 or None; got {tolerance}")
+        if window is not None and int(window) < 1:
+            raise ValueError(f"window must be >= 1 or None; got {window}")
+        if checkpoint_every is not None and int(checkpoint_every) < 0:
+            raise ValueError(f"checkpoint_every must be >= 0 or None; got {checkpoint_every}")
+        self.objective = objective
+        self.problem = problem
+        self.n_particles = None if n_particles is None else int(n_particles)
+        self.max_iterations = int(max_iterations)
+        self.tolerance = None if tolerance is None else float(tolerance)
+        self.window = None if window is None else int(window)
+        self.seed = seed
+        self.checkpoint_path = None if checkpoint_path is None else Path(checkpoint_path)
+        self.checkpoint_every = int(checkpoint_every or 0)
+        self.callback = callback
+
+    # -- evaluation ------------------------------------------------------------------------------
+    def _evaluate(self, positions: np.ndarray):
+        """Round integer dimensions to allowed values, call the objective once for the swarm."""
+        X = self.problem.to_allowed(positions)
+        out = self.objective(X.copy())
+        try:
+            cost, violation = out
+        except (TypeError, ValueError):
+            raise TypeError("the objective must return a pair (cost, violation)") from None
+        n = positions.shape[0]
+        cost = np.array(cost, dtype=np.float64).reshape(-1)
+        violation = np.array(violation, dtype=np.float64).reshape(-1)
+        if cost.shape != (n,) or violation.shape != (n,):
+            raise ValueError(f"the objective must return cost and violation of shape ({n},); "
+                             f"got {cost.shape} and {violation.shape}")
+        if np.any(violation < 0):
+            raise ValueError("the objective returned a negative violation (must be >= 0, 0 = feasible)")
+        cost[np.isnan(cost)] = np.inf
+        violation[np.isnan(violation)] = np.inf
+        return X, cost, violation
+
+    # -- initialisation and one iteration ---------------------------------------------------------
+    def initialise(self) -> SwarmState:
+        """Iteration 0: uniform positions in the bounds, uniform velocities in +-width/2, one
+        evaluation of the whole swarm, which becomes the personal bests."""
+        t0 = time.perf_counter()
+        problem = self.problem
+        n = self.n_particles or DEFAULT_PARTICLES_PER_DIMENSION * problem.n_dims
+        rng = np.random.Generator(np.random.PCG64(self.seed))
+        width = problem.width
+        # Fixed draw order: positions, then velocities.
+        positions = problem.lower + rng.random((n, problem.n_dims)) * width
+        positions = np.clip(positions, problem.lower, problem.upper)
+        velocities = (rng.random((n, problem.n_dims)) - 0.5) * width
+        X, cost, violation = self._evaluate(positions)
+        g = _best_index(cost, violation)
+        return SwarmState(
+            positions=positions, velocities=velocities,
+            best_positions=X, best_costs=cost, best_violations=violation,
+            neighbour_best=_ring_bests(cost, violation),
+            global_best_position=X[g].copy(), global_best_cost=float(cost[g]),
+            global_best_violation=float(violation[g]),
+            iteration=0, evaluations=n,
+            history_cost=np.array([cost[g]]), history_violation=np.array([violation[g]]),
+            history_feasible_fraction=np.array([np.mean(violation == 0)]),
+            rng_state=rng.bit_generator.state,
+            elapsed=time.perf_counter() - t0,
+        )
+
+    def step(self, state: SwarmState) -> SwarmState:
+        """One iteration: Eq. 3-45 (velocity), clamp, Eq. 3-46 (position), walls, evaluation,
+        personal/neighbourhood/global bests by Deb's rule. Returns a new state; ``state`` is
+        not modified (so an interruption always leaves a complete state behind)."""
+        t0 = time.perf_counter()
+        problem = self.problem
+        lower, upper, vmax = problem.lower, problem.upper, problem.width
+        rng = _generator(state.rng_state)
+        shape = state.positions.shape
+        # Fixed draw order: r1 (cognitive term), then r2 (social term); U(0, phi/2) each.
+        r1 = PHI_HALF * rng.random(shape)
+        r2 = PHI_HALF * rng.random(shape)
+        x = state.positions
+        p_j = state.best_positions
+        p_q = state.best_positions[state.neighbour_best]
+        # Eq. 3-45, then the velocity clamp |v| <= vmax = upper - lower.
+        v = CHI * state.velocities + r1 * (p_j - x) + r2 * (p_q - x)
+        v = np.clip(v, -vmax, vmax)
+        # Eq. 3-46, then absorbing walls: clamp to the bound, zero that velocity component.
+        x = x + v
+        outside = (x < lower) | (x > upper)
+        x = np.clip(x, lower, upper)
+        v = np.where(outside, 0.0, v)
+
+        X, cost, violation = self._evaluate(x)
+
+        improved = better(cost, violation, state.best_costs, state.best_violations)
+        best_positions = np.where(improved[:, None], X, state.best_positions)
+        best_costs = np.where(improved, cost, state.best_costs)
+        best_violations = np.where(improved, violation, state.best_violations)
+
+        g = _best_index(best_costs, best_violations)
+        if better(best_costs[g], best_violations[g], state.global_best_cost, state.global_best_violation):
+            g_position = best_positions[g].copy()
+            g_cost, g_violation = float(best_costs[g]), float(best_violations[g])
+        else:
+            g_position = state.global_best_position
+            g_cost, g_violation = state.global_best_cost, state.global_best_violation
+
+        return SwarmState(
+            positions=x, velocities=v,
+            best_positions=best_positions, best_costs=best_costs, best_violations=best_violations,
+            neighbour_best=_ring_bests(best_costs, best_violations),
+            global_best_position=g_position, global_best_cost=g_cost, global_best_violation=g_violation,
+            iteration=state.iteration + 1, evaluations=state.evaluations + shape[0],
+            history_cost=np.append(state.history_cost, g_cost),
+            history_violation=np.append(state.history_violation, g_violation),
+            history_feasible_fraction=np.append(state.history_feasible_fraction, np.mean(violation == 0)),
+            rng_state=rng.bit_generator.state,
+            elapsed=state.elapsed + (time.perf_counter() - t0),
+        )
+
+    # -- stopping ---------------------------------------------------------------------------------
+    def stop_reason(self, state: SwarmState) -> Optional[str]:
+        """'tolerance', 'max_iterations' or None (continue); a function of the state only."""
+        t, w = state.iteration, self.window
+        if self.tolerance is not None and w is not None and t >= w and state.history_violation[t - w] == 0:
+            then, now = state.history_cost[t - w], state.history_cost[t]
+            if np.isfinite(then) and then - now <= self.tolerance * abs(then):
+                return "tolerance"
+        if t >= self.max_iterations:
+            return "max_iterations"
+        return None
+
+    # -- driver -----------------------------------------------------------------------------------
+    def _check_state(self, state: SwarmState):
+        n_dims = self.problem.n_dims
+        if state.n_dims != n_dims:
+            raise ValueError(f"state has {state.n_dims} dimensions, the problem {n_dims}")
+        if self.n_particles is not None and state.n_particles != self.n_particles:
+            raise ValueError(f"state has {state.n_particles} particles, n_particles={self.n_particles}")
+        if np.any(state.positions < self.problem.lower) or np.any(state.positions > self.problem.upper):
+            raise ValueError("state positions lie outside the problem's bounds (a different problem?)")
+
+    def _notify(self, state: SwarmState):
+        if self.callback is not None:
+            self.callback(IterationInfo(
+                iteration=state.iteration, best_cost=state.global_best_cost,
+                best_violation=state.global_best_violation,
+                feasible_fraction=float(state.history_feasible_fraction[-1]),
+                evaluations=state.evaluations, wall_time=state.elapsed,
+                best_position=state.global_best_position.copy()))
+
+    def _checkpoint(self, state: SwarmState):
+        if self.checkpoint_path is not None:
+            save_checkpoint(self.checkpoint_path, state)
+
+    def run(self, state: Optional[SwarmState] = None) -> Result:
+        """Optimise from scratch, or continue from ``state`` (e.g. ``load_checkpoint(path)``).
+
+        Checkpoints (when ``checkpoint_path`` is set) after every ``checkpoint_every``-th
+        iteration and at the end. On ``KeyboardInterrupt`` the last completed iteration is
+        checkpointed and a result with ``stop_reason='interrupted'`` is returned.
+        """
+        reason = None
+        try:
+            if state is None:
+                state = self.initialise()
+                self._notify(state)
+            else:
+                self._check_state(state)
+            while True:
+                reason = self.stop_reason(state)
+                if reason is not None:
+                    break
+                state = self.step(state)
+                self._notify(state)
+                if self.checkpoint_every and state.iteration % self.checkpoint_every == 0:
+                    self._checkpoint(state)
+        except KeyboardInterrupt:
+            if state is None:  # interrupted before the initial swarm was evaluated
+                raise
+            reason = "interrupted"
+        self._checkpoint(state)
+        return Result(
+            best_position=state.global_best_position.copy(), best_cost=state.global_best_cost,
+            best_violation=state.global_best_violation, feasible=state.feasible,
+            iterations=state.iteration, evaluations=state.evaluations, stop_reason=reason,
+            history_cost=state.history_cost.copy(), history_violation=state.history_violation.copy(),
+            history_feasible_fraction=state.history_feasible_fraction.copy(),
+            wall_time=state.elapsed, state=state)
+
+
+def optimise(objective: Objective, problem: Problem, *, state: Optional[SwarmState] = None, **options) -> Result:
+    """``PSO(objective, problem, **options).run(state)``; see ``PSO`` for the options."""
+    return PSO(objective, problem, **options).run(state)

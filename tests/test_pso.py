@@ -1,0 +1,375 @@
+"""Tests of the constriction ring-topology PSO (taichi_flap.pso; thesis 3.4.2, Eqs. 3-45, 3-46).
+
+Every run is seeded, so each test is deterministic; the budgets and tolerances below were chosen
+from measurements over several seeds (quoted in each test) so that a test does not depend on a
+lucky seed. The whole file runs in a few seconds on two cores; the Rosenbrock run dominates.
+"""
+import os
+
+import numpy as np
+import pytest
+
+from taichi_flap import pso
+from taichi_flap.pso import PSO, Problem, SwarmState, better, load_checkpoint, optimise, save_checkpoint
+
+
+# ----------------------------------------------------------------------------------------------
+# Test problems (batch objectives: X (n, d) -> cost (n,), violation (n,))
+# ----------------------------------------------------------------------------------------------
+SHIFT = np.array([1.2, -0.7, 2.5, -3.1, 0.4])
+
+
+def shifted_sphere(X):
+    return np.sum((X - SHIFT) ** 2, axis=1), np.zeros(len(X))
+
+
+def rosenbrock(X):
+    return np.sum(100.0 * (X[:, 1:] - X[:, :-1] ** 2) ** 2 + (1.0 - X[:, :-1]) ** 2, axis=1), np.zeros(len(X))
+
+
+def disk(X):
+    """min x + y  s.t.  x^2 + y^2 <= 1: optimum (-1/sqrt2, -1/sqrt2), f* = -sqrt2, on the constraint."""
+    return X[:, 0] + X[:, 1], np.maximum(0.0, X[:, 0] ** 2 + X[:, 1] ** 2 - 1.0)
+
+
+BALL_CENTRE = np.array([2.0, 2.0, 2.0])
+
+
+def small_ball(X):
+    """min x1 + x2 + x3  s.t.  |x - (2,2,2)| <= 0.5 in [-5, 5]^3. The feasible ball is 0.05 % of the
+    box, so the initial swarm is entirely infeasible and Deb's rule must first lead it by the
+    violation. Optimum (2 - 0.5/sqrt3)(1,1,1), on the constraint."""
+    return X.sum(axis=1), np.maximum(0.0, np.sum((X - BALL_CENTRE) ** 2, axis=1) - 0.25)
+
+
+def two_basins(X):
+    """N in {1, 2}: N = 1 has a local optimum 0.5 at (x, y) = (1, 1), N = 2 the global optimum 0 at (-2, 3)."""
+    N, x, y = X.T
+    return np.where(N == 2, (x + 2.0) ** 2 + (y - 3.0) ** 2, 0.5 + (x - 1.0) ** 2 + (y - 1.0) ** 2), np.zeros(len(X))
+
+
+MIXED = Problem(lower=[-3.0, -3.0, -3.0, 1.0], upper=[3.0, 3.0, 3.0, 4.0], integers={3: (1, 2, 4)})
+
+
+def mixed(X):
+    """3 continuous dims, an integer dim in {1, 2, 4} and a constraint: exercises every rule at once."""
+    cost = np.sum((X[:, :3] - 0.5) ** 2, axis=1) + (X[:, 3] - 2.0) ** 2
+    return cost, np.maximum(0.0, 1.0 - X[:, 0] - X[:, 1])
+
+
+def plateau(X):
+    """Flat bottom: every point within 0.3 of the origin has cost 0.09, so the best cost stops improving."""
+    return np.maximum(np.sum(X ** 2, axis=1), 0.09), np.zeros(len(X))
+
+
+def state_fields_equal(a: SwarmState, b: SwarmState):
+    """Bit-for-bit equality of two states (all fields but the informative wall time)."""
+    for name in pso._ARRAY_FIELDS:
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.dtype == y.dtype and np.array_equal(x, y), name
+    assert a.global_best_cost == b.global_best_cost
+    assert a.global_best_violation == b.global_best_violation
+    assert (a.iteration, a.evaluations) == (b.iteration, b.evaluations)
+    assert a.rng_state == b.rng_state
+
+
+def results_equal(a, b):
+    assert np.array_equal(a.best_position, b.best_position)
+    assert (a.best_cost, a.best_violation, a.feasible) == (b.best_cost, b.best_violation, b.feasible)
+    assert (a.iterations, a.evaluations, a.stop_reason) == (b.iterations, b.evaluations, b.stop_reason)
+    for name in ("history_cost", "history_violation", "history_feasible_fraction"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    state_fields_equal(a.state, b.state)
+
+
+# ----------------------------------------------------------------------------------------------
+# 1-4: convergence
+# ----------------------------------------------------------------------------------------------
+def test_shifted_sphere_5d():
+    """5-D sphere shifted to SHIFT in [-5, 5]^5, default swarm (10 per dimension = 50) and default
+    stopping rule (relative 1e-4 over 50 iterations), budget 1000 iterations. Measured (seeds 0-3):
+    stops by tolerance after 689-759 iterations with cost exactly 0.0. Asserted: cost < 1e-12 and
+    |x - SHIFT| < 1e-6 (far inside what is reached)."""
+    result = optimise(shifted_sphere, Problem([-5.0] * 5, [5.0] * 5), seed=0, max_iterations=1000)
+    assert result.stop_reason == "tolerance" and result.iterations < 1000
+    assert result.feasible and result.best_violation == 0.0
+    assert result.best_cost < 1e-12
+    np.testing.assert_allclose(result.best_position, SHIFT, rtol=0, atol=1e-6)
+    assert result.evaluations == 50 * (result.iterations + 1)
+
+
+def test_rosenbrock_10d():
+    """10-D Rosenbrock in [-5, 10]^10, swarm 100 (10 per dimension, as in 3.4.2), tolerance rule off,
+    budget 12000 iterations (1.2e6 evaluations). The lbest ring spreads information slowly and the
+    swarm creeps along the curved valley: measured over seeds 0-7, f < 1e-3 is first reached after
+    4713-10957 iterations (seed 0: 9718), so 3000 iterations, as first suggested, are not enough
+    (f = 0.02-0.7 there). Asserted: f < 1e-3 and |x - 1| < 0.1 (f < 1e-3 allows ~0.05 along the
+    valley); the run takes ~3 s."""
+    result = optimise(rosenbrock, Problem([-5.0] * 10, [10.0] * 10), n_particles=100, seed=0,
+                      max_iterations=12000, tolerance=None)
+    assert result.stop_reason == "max_iterations" and result.iterations == 12000
+    assert result.best_cost < 1e-3
+    np.testing.assert_allclose(result.best_position, np.ones(10), rtol=0, atol=0.1)
+    # the history of the global best never gets worse (Deb's rule, strict replacement)
+    assert np.all(np.diff(result.history_cost) <= 0)
+
+
+@pytest.mark.parametrize("objective, problem, x_opt", [
+    (disk, Problem([-2.0, -2.0], [2.0, 2.0]), np.full(2, -np.sqrt(0.5))),
+    (small_ball, Problem([-5.0] * 3, [5.0] * 3), BALL_CENTRE - 0.5 / np.sqrt(3.0)),
+], ids=["disk", "small_ball"])
+def test_optimum_on_an_inequality_constraint(objective, problem, x_opt):
+    """Optimum on the constraint boundary, default swarm, tolerance rule off, budget 500 iterations.
+    With Deb's rule the swarm approaches a boundary optimum only from the feasible side and then
+    creeps along the boundary; measured over seeds 0-5 after 500 iterations: cost error 3e-9..7e-5
+    (disk) and 6e-6..6e-5 (ball), position error <= 4.8e-3. Asserted: violation exactly 0,
+    cost within 2e-4 of f*, position within 1e-2. For the ball no initial particle is feasible."""
+    result = optimise(objective, problem, seed=0, max_iterations=500, tolerance=None)
+    f_opt = float(np.sum(x_opt))
+    assert result.feasible and result.best_violation == 0.0
+    assert f_opt - 1e-12 <= result.best_cost < f_opt + 2e-4
+    np.testing.assert_allclose(result.best_position, x_opt, rtol=0, atol=1e-2)
+    if objective is small_ball:
+        assert result.history_feasible_fraction[0] == 0.0 and result.history_violation[0] > 0
+
+
+def test_integer_variable_finds_the_right_value():
+    """N in {1, 2} (bounds [1, 2]) and (x, y) in [-5, 5]^2; N = 1 holds a local optimum (0.5), only
+    N = 2 the global one (0 at (-2, 3)). Default swarm (30), tolerance off, 300 iterations.
+    Measured over seeds 0-39: 39 runs find N = 2 and (x, y) to 1e-6 within 155 iterations (seed 2
+    converges to the N = 1 basin, as any PSO may). Asserted: N == 2 exactly, (x, y) to 1e-6."""
+    problem = Problem([1.0, -5.0, -5.0], [2.0, 5.0, 5.0], integers={0: (1, 2)})
+    result = optimise(two_basins, problem, seed=0, max_iterations=300, tolerance=None)
+    assert result.best_position[0] == 2.0
+    np.testing.assert_allclose(result.best_position[1:], [-2.0, 3.0], rtol=0, atol=1e-6)
+    assert result.best_cost < 1e-12
+    # personal bests store rounded (allowed) values; the continuous positions need not be
+    assert set(np.unique(result.state.best_positions[:, 0])) <= {1.0, 2.0}
+
+
+# ----------------------------------------------------------------------------------------------
+# 5-6: reproducibility and resuming
+# ----------------------------------------------------------------------------------------------
+def test_same_seed_same_result_different_seed_different_trajectory():
+    runs = [optimise(mixed, MIXED, seed=seed, max_iterations=60) for seed in (7, 7, 8)]
+    results_equal(runs[0], runs[1])
+    assert not np.array_equal(runs[0].state.positions, runs[2].state.positions)
+    assert not np.array_equal(runs[0].history_cost, runs[2].history_cost)
+
+
+@pytest.mark.parametrize("objective, problem, options", [
+    (mixed, MIXED, dict(max_iterations=80)),  # ends by max_iterations
+    (plateau, Problem([-2.0] * 3, [2.0] * 3), dict(max_iterations=1000, window=30)),  # ends by tolerance
+], ids=["max_iterations", "tolerance"])
+def test_resume_from_checkpoint_is_bit_identical(tmp_path, objective, problem, options):
+    """Run A uninterrupted; run B stopped at iteration 17 (its final checkpoint), loaded and
+    continued; run C interrupted by a KeyboardInterrupt inside the objective at iteration 23 and
+    resumed from the checkpoint written on interruption. B and C must equal A bit for bit:
+    positions, velocities, bests, history, evaluation count, RNG state, stop reason."""
+    full = PSO(objective, problem, seed=3, **options).run()
+    assert full.stop_reason == ("tolerance" if objective is plateau else "max_iterations")
+    assert full.iterations > 23
+
+    # B: stop at 17 (max_iterations), resume with the full budget
+    path_b = tmp_path / "b.npz"
+    first = PSO(objective, problem, seed=3, **{**options, "max_iterations": 17}, checkpoint_path=path_b).run()
+    assert first.stop_reason == "max_iterations" and load_checkpoint(path_b).iteration == 17
+    resumed = PSO(objective, problem, seed=12345, **options).run(load_checkpoint(path_b))  # seed ignored
+    results_equal(full, resumed)
+
+    # C: KeyboardInterrupt in the 24th objective call (call 0 is the initial swarm)
+    calls = {"n": 0}
+
+    def interrupting(X):
+        if calls["n"] == 24:
+            raise KeyboardInterrupt
+        calls["n"] += 1
+        return objective(X)
+
+    path_c = tmp_path / "c.npz"
+    seen = []
+
+    def callback(info):
+        seen.append(info.iteration)
+        if info.iteration == 11:  # periodic checkpoints: every 5 iterations
+            assert load_checkpoint(path_c).iteration == 10
+
+    interrupted = PSO(interrupting, problem, seed=3, checkpoint_path=path_c, checkpoint_every=5,
+                      callback=callback, **options).run()
+    assert interrupted.interrupted and interrupted.stop_reason == "interrupted"
+    assert interrupted.iterations == 23 and seen == list(range(24))
+    state = load_checkpoint(path_c)
+    state_fields_equal(state, interrupted.state)
+    resumed = PSO(objective, problem, **options).run(state)
+    results_equal(full, resumed)
+
+
+# ----------------------------------------------------------------------------------------------
+# 7: checkpoint atomicity and the stopping rule
+# ----------------------------------------------------------------------------------------------
+def test_checkpoint_is_atomic(tmp_path, monkeypatch):
+    path = tmp_path / "run.npz"
+    state_a = PSO(mixed, MIXED, seed=1, max_iterations=4).run().state
+    state_b = PSO(mixed, MIXED, seed=2, max_iterations=9).run().state
+
+    replaced, synced = [], []
+    real_replace, real_fsync = os.replace, os.fsync
+    monkeypatch.setattr(pso.os, "replace", lambda src, dst: (replaced.append((src, dst)), real_replace(src, dst)))
+    monkeypatch.setattr(pso.os, "fsync", lambda fd: (synced.append(fd), real_fsync(fd)))
+    save_checkpoint(path, state_a)
+    assert os.listdir(tmp_path) == ["run.npz"]  # no temporary file left
+    (src, dst), = replaced
+    assert os.path.dirname(src) == str(tmp_path) and dst == path  # temp file in the same folder
+    assert synced
+    state_fields_equal(load_checkpoint(path), state_a)
+    assert load_checkpoint(path).rng_state == state_a.rng_state  # JSON round trip of the RNG state
+
+    # a write that fails (or is interrupted) half-way leaves the old checkpoint and no temp file
+    def failing_savez(handle, **arrays):
+        handle.write(b"partial")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pso.np, "savez", failing_savez)
+    with pytest.raises(KeyboardInterrupt):
+        save_checkpoint(path, state_b)
+    monkeypatch.undo()
+    assert os.listdir(tmp_path) == ["run.npz"]
+    state_fields_equal(load_checkpoint(path), state_a)
+
+    monkeypatch.setattr(pso.os, "replace", lambda src, dst: (_ for _ in ()).throw(OSError("disk full")))
+    with pytest.raises(OSError):
+        save_checkpoint(path, state_b)
+    monkeypatch.undo()
+    assert os.listdir(tmp_path) == ["run.npz"]
+    state_fields_equal(load_checkpoint(path), state_a)
+
+    save_checkpoint(path, state_b)
+    state_fields_equal(load_checkpoint(path), state_b)
+    assert os.listdir(tmp_path) == ["run.npz"]
+
+    (tmp_path / "other.npz").write_bytes(b"")
+    np.savez(tmp_path / "other.npz", x=np.zeros(3))
+    with pytest.raises(ValueError, match="not a PSO checkpoint"):
+        load_checkpoint(tmp_path / "other.npz")
+
+
+def test_stopping_rule_by_tolerance():
+    """A flat objective stops exactly when the window is first full; a plateau stops well before
+    max_iterations; a never-feasible problem never stops by tolerance."""
+    def flat(X):
+        return np.ones(len(X)), np.zeros(len(X))
+
+    box = Problem([-1.0, -1.0], [1.0, 1.0])
+    result = optimise(flat, box, window=20, max_iterations=1000)
+    assert (result.stop_reason, result.iterations) == ("tolerance", 20)
+
+    result = optimise(plateau, Problem([-2.0] * 3, [2.0] * 3), tolerance=1e-4, window=50, max_iterations=1000)
+    assert result.stop_reason == "tolerance" and 50 <= result.iterations < 1000
+    assert result.best_cost == 0.09
+    h, t, w = result.history_cost, result.iterations, 50
+    assert t > w
+    assert h[t - w] - h[t] <= 1e-4 * abs(h[t - w])  # the rule holds when it stopped ...
+    assert not h[t - 1 - w] - h[t - 1] <= 1e-4 * abs(h[t - 1 - w])  # ... and not one iteration before
+
+    def never_feasible(X):
+        return np.ones(len(X)), np.ones(len(X))
+
+    result = optimise(never_feasible, box, window=5, max_iterations=40)
+    assert (result.stop_reason, result.iterations, result.feasible) == ("max_iterations", 40, False)
+
+    result = optimise(flat, box, tolerance=None, max_iterations=40)
+    assert (result.stop_reason, result.iterations) == ("max_iterations", 40)
+
+
+# ----------------------------------------------------------------------------------------------
+# 8: bounds, integer values, velocity clamp
+# ----------------------------------------------------------------------------------------------
+def test_bounds_and_integer_values_are_respected():
+    """The optimum sits in a corner of the box (dims 0, 1 at the lower, 2, 3 at the upper bound), so
+    the swarm keeps hitting the walls; every evaluated X must lie in the bounds, with the integer
+    dimension in {1, 2, 4}; velocities stay within +-vmax, and the absorbing walls reach the
+    corner exactly."""
+    problem = Problem(lower=[-1.0, 0.0, -2.0, 10.0, 1.0], upper=[1.0, 0.5, 3.0, 20.0, 4.0], integers={4: (1, 2, 4)})
+    calls = []
+
+    def corner(X):
+        assert X.shape == (50, 5)
+        assert np.all(X >= problem.lower) and np.all(X <= problem.upper)
+        assert set(np.unique(X[:, 4])) <= {1.0, 2.0, 4.0}
+        calls.append(len(X))
+        return X[:, 0] + X[:, 1] - X[:, 2] - 0.1 * X[:, 3] + (X[:, 4] - 3.2) ** 2, np.zeros(len(X))
+
+    opt = PSO(corner, problem, max_iterations=150, tolerance=None, seed=5)
+    state = opt.initialise()
+    assert np.all(np.abs(state.velocities) <= problem.width / 2)
+    while opt.stop_reason(state) is None:
+        state = opt.step(state)
+        assert np.all(np.abs(state.velocities) <= problem.width)
+        assert np.all(state.positions >= problem.lower) and np.all(state.positions <= problem.upper)
+    assert len(calls) == 151 and state.evaluations == 50 * 151
+    np.testing.assert_array_equal(state.global_best_position, [-1.0, 0.0, 3.0, 20.0, 4.0])
+
+    # nearest allowed value; half-way goes to the larger value
+    np.testing.assert_array_equal(
+        problem.to_allowed(np.array([[0, 0, 0, 10, x] for x in (1.0, 1.49, 1.5, 2.99, 3.0, 3.5, 4.0)]))[:, 4],
+        [1, 1, 2, 2, 4, 4, 4])
+
+
+# ----------------------------------------------------------------------------------------------
+# Rules and contracts
+# ----------------------------------------------------------------------------------------------
+def test_deb_feasibility_rule():
+    #             feasible beats infeasible | lower cost | lower violation | ties keep incumbent
+    cost_a = np.array([9.0, 1.0, 5.0, 1.0, 0.0, 3.0])
+    viol_a = np.array([0.0, 0.0, 0.1, 0.0, 0.2, 0.0])
+    cost_b = np.array([0.0, 2.0, 0.0, 1.0, 0.0, 1.0])
+    viol_b = np.array([1.0, 0.0, 0.3, 0.0, 0.2, 0.5])
+    np.testing.assert_array_equal(better(cost_a, viol_a, cost_b, viol_b), [True, True, True, False, False, True])
+    np.testing.assert_array_equal(better(cost_b, viol_b, cost_a, viol_a), [False, False, False, False, False, False])
+
+
+def test_ring_neighbourhood_best():
+    costs = np.array([5.0, 1.0, 7.0, 3.0, 0.0, 9.0])
+    violations = np.array([0.0, 0.0, 0.0, 0.0, 1.0, 0.0])  # particle 4 is infeasible
+    np.testing.assert_array_equal(pso._ring_bests(costs, violations), [1, 1, 1, 3, 3, 0])
+
+
+def test_callback_info_and_history():
+    infos = []
+    result = optimise(mixed, MIXED, seed=0, max_iterations=12, n_particles=8, callback=infos.append)
+    assert [i.iteration for i in infos] == list(range(13))
+    assert [i.evaluations for i in infos] == [8 * (k + 1) for k in range(13)]
+    assert len(result.history_cost) == len(result.history_violation) == len(result.history_feasible_fraction) == 13
+    last = infos[-1]
+    assert last.best_cost == result.best_cost and np.array_equal(last.best_position, result.best_position)
+    assert last.feasible == result.feasible and 0.0 <= last.feasible_fraction <= 1.0 and last.wall_time >= 0
+    assert np.all(np.diff([i.wall_time for i in infos]) >= 0)
+
+
+def test_problem_and_objective_contracts():
+    with pytest.raises(ValueError, match="lower == upper"):
+        Problem([0.0, 1.0], [1.0, 1.0])
+    with pytest.raises(ValueError, match="lower > upper"):
+        Problem([2.0], [1.0])
+    with pytest.raises(ValueError, match="not within its bounds"):
+        Problem([1.0], [2.0], integers={0: (1, 3)})
+    with pytest.raises(ValueError, match="at least two"):
+        Problem([1.0, 0.0], [2.0, 1.0], integers={0: (1,)})
+    box = Problem([0.0], [1.0])
+    with pytest.raises(ValueError, match="negative violation"):
+        optimise(lambda X: (X[:, 0], -np.ones(len(X))), box, max_iterations=1)
+    with pytest.raises(ValueError, match="shape"):
+        optimise(lambda X: (X[:, 0], np.zeros(len(X) + 1)), box, max_iterations=1)
+    with pytest.raises(ValueError, match="particles"):
+        PSO(shifted_sphere, Problem([-5.0] * 5, [5.0] * 5), n_particles=7).run(
+            PSO(shifted_sphere, Problem([-5.0] * 5, [5.0] * 5), max_iterations=1).run().state)
+
+    # NaN costs count as +inf, NaN violations as infinitely infeasible
+    def sometimes_nan(X):
+        cost = X[:, 0].copy()
+        cost[X[:, 0] < 0.5] = np.nan
+        return cost, np.where(X[:, 0] > 0.9, np.nan, 0.0)
+
+    result = optimise(sometimes_nan, box, seed=0, max_iterations=100, n_particles=10)
+    assert result.feasible and 0.5 <= result.best_position[0] <= 0.9
+    np.testing.assert_allclose(result.best_cost, 0.5, atol=1e-4)  # approached from above only
