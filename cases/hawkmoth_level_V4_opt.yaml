@@ -4,6 +4,10 @@ description: >
   (thesis 3.4, 4.1). Bounds of Table 3-7 at V = 4 m/s; f and the weaving phase are fixed as in
   the table. The swarm searches on a 40 x 400 grid (L/W and P/W within 0.5 % of 100 x 1000 for
   90 % of random kinematics, see docs/PERFORMANCE.md) and the optimum is re-evaluated on 100 x 1000.
+  K is capped at 0.95 (Table 3-7: 1.00): as K -> 1 the weaving becomes a triangle wave whose
+  reversal lasts less than one time step, the finite-difference inertial power is then not
+  resolved (at K = 1 a hover search found P_iner = 15 W/kg where the motion needs ~60) and the
+  optimiser exploits it. At K = 0.95 the reversal spans ~5 % of the cycle (20 steps at 400).
 mode: level
 insect:                      # Appendix A, Table 5-1; coefficients Table 3-4
   body_mass_mg: 1648.0
@@ -34,7 +38,7 @@ optimise:
     weaving_phase_deg: 90.0
     flapping_phase_deg: [-180.0, 180.0]
     pitching_phase_deg: [-180.0, 180.0]
-    weaving_shape_K: [0.01, 1.0]
+    weaving_shape_K: [0.01, 0.95]   # Table 3-7 allows 1.00; see the description
     flapping_multiplier_N: [1, 2]
     pitching_shape_C_eta: [0.01, 5.0]
   seed: 1

@@ -34,6 +34,9 @@ kinematics:                  # Table 4-1
   weaving_shape_K: 0.2
   flapping_multiplier_N: 2
   pitching_shape_C_eta: 0.73
+model:                         # the thesis's own readings of Eqs. 3-15 and 3-23 (see docs/MODEL.md):
+  power_pairing: thesis        # printed pairing M_x.Om_eta + M_y.Om_theta + M_z.Om_phi
+  wing_inertia: eq_3_15        # printed inertia term (rotating-frame part only)
 resolution:
   span_elements: 100
   time_steps: 1000

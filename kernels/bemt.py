@@ -1,30 +1,39 @@
-"""Quasi-steady blade-element-momentum model of one wing pair, for a whole swarm in one launch.
+"""Quasi-steady blade-element-momentum model of one or two wing pairs (hawk moth; dragonfly fore-
+and hindwing in tandem), for a whole swarm in one launch.
 
 Reads top-down: `ti.func` helpers (one formula each), then `evaluate_swarm`, parallel over
-(particle x time step) with the span elements and the induction solve in registers, then
-`reduce_cycle`, which averages each particle's time steps in a fixed order (deterministic).
+(particle x time step) with the span elements and the induction solve in registers (fore- and
+hindwing element k are solved together, so the hindwing can take the forewing's axial induction at
+the same station, Eq. 3-44), then `reduce_cycle`, which averages each particle's time steps in a
+fixed order (deterministic). A single wing pair is the same code with `n_pairs = 1`.
 The contract is docs/MODEL.md; equation numbers are those of the thesis.
 
 Integer codes of the options (see OPTION_CODES in taichi_flap/engine.py) arrive in `opts`, the
-physical constants in `consts`; both layouts are listed below.
+per-pair constants in `wing_consts` (one row per pair), the rest in `consts`.
 """
 import taichi as ti
 
+MAX_PAIRS = 2
+N_PARAMS = 14  # per pair
+# wing_consts layout (one row per wing pair)
+W_SPAN, W_CT, W_CD0, W_CD90, W_CR, W_MU1, W_MU2, W_THICK, W_R2, W_DR = range(10)
+N_WING_CONSTS = 10
 # consts layout
-C_SPAN, C_CT, C_CD0, C_CD90, C_CR, C_MU1, C_MU2, C_THICK, C_RHO, C_SPEED = range(10)
-C_BODY_MASS, C_GRAVITY, C_NWING, C_R2, C_TOL, C_FLOOR, C_A0, C_ALIM, C_DR = range(10, 19)
-N_CONSTS = 19
+C_RHO, C_SPEED, C_BODY_MASS, C_GRAVITY, C_NWING, C_TOL, C_FLOOR, C_A0, C_ALIM = range(9)
+N_CONSTS = 9
 # opts layout
 O_INDUCED, O_TIPLOSS, O_FRAME, O_ALPHA, O_DIRECTION, O_PAIRING, O_INERTIA = range(7)
-O_PITCHSIGN, O_DERIV, O_MAXIT, O_HISTORY, O_K75 = range(7, 12)
-N_OPTS = 12
-# per-step channels written by evaluate_swarm
-S_LIFT, S_THRUST, S_PAERO, S_PINER, S_FZAERO, S_FYAERO, S_UREF = range(7)
-S_ITER, S_MAXIT, S_NOTCONV, S_LIMITED, S_DEGEN, S_SWEEPS = range(7, 13)
-N_STEP = 13
-# history channels (one particle)
+O_PITCHSIGN, O_DERIV, O_MAXIT, O_HISTORY, O_K75, O_NPAIRS, O_COUPLING = range(7, 14)
+N_OPTS = 14
+# per-step channels written by evaluate_swarm: 7 per pair (pair w at offset PAIR_STRIDE * w) ...
+P_LIFT, P_THRUST, P_PAERO, P_PINER, P_FZAERO, P_FYAERO, P_UREF = range(7)
+PAIR_STRIDE = 7
+# ... then the induction counters of all pairs together
+S_ITER, S_MAXIT, S_NOTCONV, S_LIMITED, S_DEGEN, S_SWEEPS = range(14, 20)
+N_STEP = 20
+# history channels of particle 0: 7 per pair
 H_ALPHA, H_WREL, H_A, H_AP, H_TIPX, H_TIPY, H_TIPZ = range(7)
-N_HIST = 7
+N_HIST = 14
 
 PI = 3.141592653589793
 
@@ -326,152 +335,230 @@ def step_kinematics(prm, i, n_time, frame, psign, derivatives):
     return phi, theta, eta, dphi, dtheta, deta, ddeta, e_hat, de, dde
 
 
+# ---------------------------------------------------------------- one pair, one time step
+@ti.func
+def pair_flow_state(prm, i, n_time, frame, psign, derivatives, speed, direction):
+    """What the element loop needs of one pair at step i: flapping velocity and acceleration per
+    unit radius and the flight velocity, all in the wing frame (Eq. 3-12), and the pitch."""
+    phi, theta, eta, dphi, dtheta, deta, ddeta, e_hat, de, dde = step_kinematics(
+        prm, i, n_time, frame, psign, derivatives)
+    Q = stroke_to_wing(phi, theta, frame) @ rotation_beta(prm[1])  # earth -> wing (phi) frame
+    return Q @ de, Q @ dde, Q @ ti.Vector([0.0, direction * speed, 0.0]), eta, deta, ddeta
+
+
+@ti.func
+def element_loads(rk, c, m_el, r_hat, vz_factor, q_de, q_dde, q_vf, eta, deta, ddeta, f, wc, g,
+                  induced, with_tip_loss, alpha_mode, inertia_mode, max_iterations):
+    """Induction solve and forces of one element-step (Eqs. 3-13..3-18, 3-22, 3.2.3).
+
+    Returns the aerodynamic and inertial forces per element (wing frame, x dr), the pitching
+    torque (x dr), the induction factors and counters, and |w| and alpha for the histories."""
+    rho, n_wing = g[C_RHO], g[C_NWING]
+    C_t, cd0, cd90, C_r = wc[W_CT], wc[W_CD0], wc[W_CD90], wc[W_CR]
+    b_t, dr = wc[W_THICK], wc[W_DR]
+    c_eta, s_eta = ti.cos(eta), ti.sin(eta)
+    Vw = rk * q_de + q_vf
+    v_y = Vw[1]
+    v_z = Vw[2] * vz_factor  # Eq. 3-44: the hindwing sees v_z (1 + a_f)
+    a, ap = 0.0, 0.0
+    it, conv, lim, deg, sw = 0, 1, 0, 0, 0
+    if induced == 1:
+        sigma = n_wing * c / (2.0 * PI * rk)  # Eq. 3-42
+        a, ap, it, conv, lim, deg, sw = solve_induction(
+            v_y, v_z, c_eta, s_eta, eta, r_hat, sigma, C_t, cd0, cd90, n_wing, g[C_TOL], g[C_FLOOR],
+            g[C_A0], g[C_ALIM], max_iterations, with_tip_loss, alpha_mode)
+    w_y = v_y * (1.0 - ap)
+    w_z = v_z * (1.0 + a)
+    u = c_eta * w_y - s_eta * w_z  # blade frame, V_eta = R_eta V_phi
+    v = s_eta * w_y + c_eta * w_z
+    sin2, cos_sq, sin_sq = attack_terms(u, v, eta, w_y, w_z, alpha_mode)
+    speed = ti.sqrt(u * u + v * v)
+    C_D = cd0 * cos_sq + cd90 * sin_sq  # Eq. 3-34
+    gamma = -0.5 * C_t * speed * sin2 * c + 0.5 * C_r * deta * c * c  # Eq. 3-17
+    m11 = 0.25 * PI * rho * b_t * b_t  # Eq. 3-18
+    m22 = 0.25 * PI * rho * c * c
+    I_a = PI * rho * (c * c + b_t * b_t) ** 2 / 128.0
+    acc_y = rk * q_dde[1]
+    acc_z = rk * q_dde[2]
+    a_u = c_eta * acc_y - s_eta * acc_z
+    a_v = s_eta * acc_y + c_eta * acc_z
+    drag = 0.5 * rho * c * C_D * speed
+    F_y = -rho * v * gamma + (m22 * v * deta - m11 * a_u) - drag * u  # Eqs. 3-13, 3-14, 3-16
+    F_z = rho * u * gamma + (m11 * u * deta - m22 * a_v) - drag * v
+    F_aero = ti.Vector([0.0, c_eta * F_y + s_eta * F_z, -s_eta * F_y + c_eta * F_z]) * dr  # R_eta^T
+    visc_rate = wc[W_MU1] * f + wc[W_MU2] * ti.abs(deta)
+    torque = ((m11 - m22) * u * v - I_a * ddeta - PI / 16.0 * rho * c ** 4 * visc_rate * deta) * dr  # Eq. 3-22
+    F_iner = -m_el * rk * q_dde * dr  # d'Alembert: -m a, already in the wing frame
+    if inertia_mode == 0:  # Eq. 3-15 with flapping-only velocities
+        fy, fz = rk * q_de[1], rk * q_de[2]
+        u_f = c_eta * fy - s_eta * fz
+        v_f = s_eta * fy + c_eta * fz
+        Fi_y = m_el * v_f * deta
+        Fi_z = -m_el * u_f * deta
+        F_iner = ti.Vector([0.0, c_eta * Fi_y + s_eta * Fi_z, -s_eta * Fi_y + c_eta * Fi_z]) * dr
+    alpha = angle_of_attack(u, v, eta, w_y, w_z, alpha_mode)
+    return F_aero, F_iner, torque, a, ap, it, conv, lim, deg, sw, speed, alpha
+
+
+@ti.func
+def pair_step_results(prm, i, n_time, frame, psign, derivatives, pairing, F_aero, G_aero, F_iner, G_iner,
+                      torque, wc, g, direction):
+    """Span sums of one pair -> L/W, T/W, power needed (Eqs. 3-20, 3-21, 3-23, 3-24) at step i."""
+    phi, theta, eta, dphi, dtheta, deta, ddeta, e_hat, de, dde = step_kinematics(
+        prm, i, n_time, frame, psign, derivatives)
+    T = stroke_to_wing(phi, theta, frame)
+    Rb = rotation_beta(prm[1])
+    T_t = T.transpose()
+    Fe_aero = Rb.transpose() @ (T_t @ F_aero)
+    Fe_iner = Rb.transpose() @ (T_t @ F_iner)
+    e_sp = ti.Vector([T[0, 0], T[0, 1], T[0, 2]])
+    M_aero = e_sp.cross(T_t @ G_aero)  # moments about the root, stroke-plane frame (Eq. 3-21)
+    M_iner = e_sp.cross(T_t @ G_iner)
+    n_wing = g[C_NWING]
+    weight = g[C_BODY_MASS] * g[C_GRAVITY]
+    P_aero = 0.0
+    P_iner = 0.0
+    if pairing == 0:  # exact rigid-body power
+        omega_wing = wing_angular_velocity(phi, theta, dphi, dtheta, frame) - deta * e_sp
+        P_aero = -n_wing * (M_aero - torque * e_sp).dot(omega_wing)
+        P_iner = -n_wing * M_iner.dot(omega_wing)
+    else:  # Eqs. 3-23, 3-24 as printed: M_x.Om_eta + M_y.Om_theta + M_z.Om_phi
+        rates = ti.Vector([deta, dtheta, dphi])
+        M_aero[0] -= torque
+        P_aero = -n_wing * M_aero.dot(rates)
+        P_iner = -n_wing * M_iner.dot(rates)
+    lift = n_wing * (Fe_aero[2] + Fe_iner[2]) / weight  # Eq. 3-20
+    thrust = n_wing * direction * (Fe_aero[1] + Fe_iner[1]) / weight
+    return (lift, thrust, P_aero / g[C_BODY_MASS], P_iner / g[C_BODY_MASS], n_wing * Fe_aero[2],
+            n_wing * ti.abs(Fe_aero[1]), wc[W_R2] * de.norm(), e_hat)
+
+
 # ---------------------------------------------------------------- the swarm kernel
 @ti.kernel
 def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.types.ndarray(),
-                   mass_per_span: ti.types.ndarray(), n_time: ti.i32,
+                   mass_per_span: ti.types.ndarray(), n_time: ti.i32, wing_consts: ti.types.ndarray(),
                    consts: ti.types.ndarray(), opts: ti.types.ndarray(),
                    steps: ti.types.ndarray(), history: ti.types.ndarray()):
     n_particles = params.shape[0]
-    n_span = r.shape[0]
+    n_span = r.shape[1]
+    n_pairs = opts[O_NPAIRS]
+    frame, derivatives, pairing = opts[O_FRAME], opts[O_DERIV], opts[O_PAIRING]
+    induced, with_tip_loss, alpha_mode = opts[O_INDUCED], opts[O_TIPLOSS], opts[O_ALPHA]
+    inertia_mode, max_iterations = opts[O_INERTIA], opts[O_MAXIT]
+    psign = 1.0 * opts[O_PITCHSIGN]
+    direction = -1.0
+    if opts[O_DIRECTION] == 1:
+        direction = 1.0
     for idx in range(n_particles * n_time):  # parallel over (particle x time step)
         p = idx // n_time
         i = idx % n_time
-        prm = ti.Vector([params[p, j] for j in ti.static(range(14))])
-        f = prm[0]
-        beta = prm[1]
-        frame = opts[O_FRAME]
-        psign = 1.0 * opts[O_PITCHSIGN]
-        phi, theta, eta, dphi, dtheta, deta, ddeta, e_hat, de, dde = step_kinematics(
-            prm, i, n_time, frame, psign, opts[O_DERIV])
-        T = stroke_to_wing(phi, theta, frame)
-        Rb = rotation_beta(beta)
-        Q = T @ Rb  # earth -> wing (phi) frame
-        e_sp = ti.Vector([T[0, 0], T[0, 1], T[0, 2]])
-        omega = wing_angular_velocity(phi, theta, dphi, dtheta, frame)
-        direction = -1.0
-        if opts[O_DIRECTION] == 1:
-            direction = 1.0
-        flight_velocity = ti.Vector([0.0, direction * consts[C_SPEED], 0.0])  # Eq. 3-12
-        q_de = Q @ de  # flapping velocity per unit radius, wing frame
-        q_dde = Q @ dde
-        q_vf = Q @ flight_velocity
-        c_eta, s_eta = ti.cos(eta), ti.sin(eta)
-        rho = consts[C_RHO]
-        C_t, C_r = consts[C_CT], consts[C_CR]
-        cd0, cd90 = consts[C_CD0], consts[C_CD90]
-        b_t = consts[C_THICK]
-        visc_rate = consts[C_MU1] * f + consts[C_MU2] * ti.abs(deta)
-        R = consts[C_SPAN]
-        dr = consts[C_DR]
-        n_wing = consts[C_NWING]
-        tol, floor, a_start, a_max = consts[C_TOL], consts[C_FLOOR], consts[C_A0], consts[C_ALIM]
-        max_iterations, with_tip_loss, alpha_mode = opts[O_MAXIT], opts[O_TIPLOSS], opts[O_ALPHA]
-        # --- span integrals, accumulated in registers (wing frame)
-        F_aero = ti.Vector([0.0, 0.0, 0.0])
-        G_aero = ti.Vector([0.0, 0.0, 0.0])  # sum of r * F
-        F_iner = ti.Vector([0.0, 0.0, 0.0])
-        G_iner = ti.Vector([0.0, 0.0, 0.0])
-        torque = 0.0
+        g = ti.Vector([consts[j] for j in ti.static(range(N_CONSTS))])
+        prm0 = ti.Vector([params[p, j] for j in ti.static(range(N_PARAMS))])
+        wc0 = ti.Vector([wing_consts[0, j] for j in ti.static(range(N_WING_CONSTS))])
+        prm1 = prm0
+        wc1 = wc0
+        if n_pairs == 2:
+            prm1 = ti.Vector([params[p, N_PARAMS + j] for j in ti.static(range(N_PARAMS))])
+            wc1 = ti.Vector([wing_consts[1, j] for j in ti.static(range(N_WING_CONSTS))])
+        qd0, qdd0, qv0, eta0, deta0, ddeta0 = pair_flow_state(prm0, i, n_time, frame, psign, derivatives,
+                                                              g[C_SPEED], direction)
+        qd1, qdd1, qv1, eta1, deta1, ddeta1 = qd0, qdd0, qv0, eta0, deta0, ddeta0
+        if n_pairs == 2:
+            qd1, qdd1, qv1, eta1, deta1, ddeta1 = pair_flow_state(prm1, i, n_time, frame, psign, derivatives,
+                                                                  g[C_SPEED], direction)
+        # --- span integrals, accumulated in registers (wing frame), per pair
+        zero = ti.Vector([0.0, 0.0, 0.0])
+        F_aero0, G_aero0, F_iner0, G_iner0 = zero, zero, zero, zero
+        F_aero1, G_aero1, F_iner1, G_iner1 = zero, zero, zero, zero
+        torque0, torque1 = 0.0, 0.0
         n_iter, max_iter, n_notconv, n_limited, n_degen, n_sweeps = 0, 0, 0, 0, 0, 0
         for k in range(n_span):
-            rk = r[k]
-            c = chord[k]
-            Vw = rk * q_de + q_vf
-            v_y, v_z = Vw[1], Vw[2]
-            a, ap = 0.0, 0.0
-            if opts[O_INDUCED] == 1:
-                sigma = n_wing * c / (2.0 * PI * rk)  # Eq. 3-42
-                a, ap, it, conv, lim, deg, sw = solve_induction(
-                    v_y, v_z, c_eta, s_eta, eta, rk / R, sigma, C_t, cd0, cd90, n_wing, tol, floor,
-                    a_start, a_max, max_iterations, with_tip_loss, alpha_mode)
+            rk = r[0, k]
+            Fa, Fi, tq, a, ap, it, conv, lim, deg, sw, speed, alpha = element_loads(
+                rk, chord[0, k], mass_per_span[0, k], rk / wc0[W_SPAN], 1.0, qd0, qdd0, qv0, eta0, deta0,
+                ddeta0, prm0[0], wc0, g, induced, with_tip_loss, alpha_mode, inertia_mode, max_iterations)
+            F_aero0 += Fa
+            G_aero0 += rk * Fa
+            F_iner0 += Fi
+            G_iner0 += rk * Fi
+            torque0 += tq
+            n_iter += it
+            max_iter = ti.max(max_iter, it)
+            n_notconv += 1 - conv
+            n_limited += lim
+            n_degen += deg
+            n_sweeps += sw
+            if opts[O_HISTORY] == 1 and p == 0 and k == opts[O_K75]:
+                history[i, H_ALPHA] = alpha
+                history[i, H_WREL] = speed
+                history[i, H_A] = a
+                history[i, H_AP] = ap
+            if n_pairs == 2:
+                vz_factor = 1.0
+                if opts[O_COUPLING] == 1:
+                    vz_factor = 1.0 + a  # forewing's axial induction at the same r/R (Eq. 3-44)
+                rk1 = r[1, k]
+                Fa, Fi, tq, a, ap, it, conv, lim, deg, sw, speed, alpha = element_loads(
+                    rk1, chord[1, k], mass_per_span[1, k], rk1 / wc1[W_SPAN], vz_factor, qd1, qdd1, qv1, eta1,
+                    deta1, ddeta1, prm1[0], wc1, g, induced, with_tip_loss, alpha_mode, inertia_mode,
+                    max_iterations)
+                F_aero1 += Fa
+                G_aero1 += rk1 * Fa
+                F_iner1 += Fi
+                G_iner1 += rk1 * Fi
+                torque1 += tq
                 n_iter += it
                 max_iter = ti.max(max_iter, it)
                 n_notconv += 1 - conv
                 n_limited += lim
                 n_degen += deg
                 n_sweeps += sw
-            w_y = v_y * (1.0 - ap)
-            w_z = v_z * (1.0 + a)
-            u = c_eta * w_y - s_eta * w_z  # blade frame, V_eta = R_eta V_phi
-            v = s_eta * w_y + c_eta * w_z
-            sin2, cos_sq, sin_sq = attack_terms(u, v, eta, w_y, w_z, alpha_mode)
-            speed = ti.sqrt(u * u + v * v)
-            C_D = cd0 * cos_sq + cd90 * sin_sq  # Eq. 3-34
-            gamma = -0.5 * C_t * speed * sin2 * c + 0.5 * C_r * deta * c * c  # Eq. 3-17
-            m11 = 0.25 * PI * rho * b_t * b_t  # Eq. 3-18
-            m22 = 0.25 * PI * rho * c * c
-            I_a = PI * rho * (c * c + b_t * b_t) ** 2 / 128.0
-            acc_y = rk * q_dde[1]
-            acc_z = rk * q_dde[2]
-            a_u = c_eta * acc_y - s_eta * acc_z
-            a_v = s_eta * acc_y + c_eta * acc_z
-            drag = 0.5 * rho * c * C_D * speed
-            F_y = -rho * v * gamma + (m22 * v * deta - m11 * a_u) - drag * u  # Eqs. 3-13, 3-14, 3-16
-            F_z = rho * u * gamma + (m11 * u * deta - m22 * a_v) - drag * v
-            Fw = ti.Vector([0.0, c_eta * F_y + s_eta * F_z, -s_eta * F_y + c_eta * F_z]) * dr  # R_eta^T
-            F_aero += Fw
-            G_aero += rk * Fw
-            torque += ((m11 - m22) * u * v - I_a * ddeta - PI / 16.0 * rho * c ** 4 * visc_rate * deta) * dr  # Eq. 3-22
-            m_el = mass_per_span[k]
-            Fi = ti.Vector([0.0, 0.0, 0.0])
-            if opts[O_INERTIA] == 0:  # Eq. 3-15 with flapping-only velocities
-                fy, fz = rk * q_de[1], rk * q_de[2]
-                u_f = c_eta * fy - s_eta * fz
-                v_f = s_eta * fy + c_eta * fz
-                Fi_y = m_el * v_f * deta
-                Fi_z = -m_el * u_f * deta
-                Fi = ti.Vector([0.0, c_eta * Fi_y + s_eta * Fi_z, -s_eta * Fi_y + c_eta * Fi_z]) * dr
-            else:  # d'Alembert: -m a (already in the wing frame)
-                Fi = -m_el * rk * q_dde * dr
-            F_iner += Fi
-            G_iner += rk * Fi
-            if opts[O_HISTORY] == 1 and p == 0 and k == opts[O_K75]:
-                history[i, H_ALPHA] = angle_of_attack(u, v, eta, w_y, w_z, alpha_mode)
-                history[i, H_WREL] = speed
-                history[i, H_A] = a
-                history[i, H_AP] = ap
-        # --- back to the stroke plane and earth; moments about the root (Eq. 3-21)
-        T_t = T.transpose()
-        Fe_aero = Rb.transpose() @ (T_t @ F_aero)
-        Fe_iner = Rb.transpose() @ (T_t @ F_iner)
-        M_aero = e_sp.cross(T_t @ G_aero)
-        M_iner = e_sp.cross(T_t @ G_iner)
-        weight = consts[C_BODY_MASS] * consts[C_GRAVITY]
-        P_aero = 0.0
-        P_iner = 0.0
-        if opts[O_PAIRING] == 0:  # Eq. 3-23, 3-24 as printed: M_x.Om_eta + M_y.Om_theta + M_z.Om_phi
-            rates = ti.Vector([deta, dtheta, dphi])
-            M_aero[0] -= torque
-            P_aero = -n_wing * M_aero.dot(rates)
-            P_iner = -n_wing * M_iner.dot(rates)
-        else:  # exact rigid-body power
-            omega_wing = omega - deta * e_sp
-            P_aero = -n_wing * (M_aero - torque * e_sp).dot(omega_wing)
-            P_iner = -n_wing * M_iner.dot(omega_wing)
-        steps[p, i, S_LIFT] = n_wing * (Fe_aero[2] + Fe_iner[2]) / weight  # Eq. 3-20
-        steps[p, i, S_THRUST] = n_wing * direction * (Fe_aero[1] + Fe_iner[1]) / weight
-        steps[p, i, S_PAERO] = P_aero / consts[C_BODY_MASS]
-        steps[p, i, S_PINER] = P_iner / consts[C_BODY_MASS]
-        steps[p, i, S_FZAERO] = n_wing * Fe_aero[2]
-        steps[p, i, S_FYAERO] = n_wing * ti.abs(Fe_aero[1])
-        steps[p, i, S_UREF] = consts[C_R2] * de.norm()
+                if opts[O_HISTORY] == 1 and p == 0 and k == opts[O_K75]:
+                    history[i, PAIR_STRIDE + H_ALPHA] = alpha
+                    history[i, PAIR_STRIDE + H_WREL] = speed
+                    history[i, PAIR_STRIDE + H_A] = a
+                    history[i, PAIR_STRIDE + H_AP] = ap
+        # --- per pair: back to the stroke plane and earth; moments and power
+        lift, thrust, pa, pi_, fz, fy, uref, e_hat = pair_step_results(
+            prm0, i, n_time, frame, psign, derivatives, pairing, F_aero0, G_aero0, F_iner0, G_iner0, torque0,
+            wc0, g, direction)
+        steps[p, i, P_LIFT] = lift
+        steps[p, i, P_THRUST] = thrust
+        steps[p, i, P_PAERO] = pa
+        steps[p, i, P_PINER] = pi_
+        steps[p, i, P_FZAERO] = fz
+        steps[p, i, P_FYAERO] = fy
+        steps[p, i, P_UREF] = uref
+        if opts[O_HISTORY] == 1 and p == 0:
+            history[i, H_TIPX] = e_hat[0]
+            history[i, H_TIPY] = e_hat[1]
+            history[i, H_TIPZ] = e_hat[2]
+        if n_pairs == 2:
+            lift, thrust, pa, pi_, fz, fy, uref, e_hat = pair_step_results(
+                prm1, i, n_time, frame, psign, derivatives, pairing, F_aero1, G_aero1, F_iner1, G_iner1,
+                torque1, wc1, g, direction)
+            steps[p, i, PAIR_STRIDE + P_LIFT] = lift
+            steps[p, i, PAIR_STRIDE + P_THRUST] = thrust
+            steps[p, i, PAIR_STRIDE + P_PAERO] = pa
+            steps[p, i, PAIR_STRIDE + P_PINER] = pi_
+            steps[p, i, PAIR_STRIDE + P_FZAERO] = fz
+            steps[p, i, PAIR_STRIDE + P_FYAERO] = fy
+            steps[p, i, PAIR_STRIDE + P_UREF] = uref
+            if opts[O_HISTORY] == 1 and p == 0:
+                history[i, PAIR_STRIDE + H_TIPX] = e_hat[0]
+                history[i, PAIR_STRIDE + H_TIPY] = e_hat[1]
+                history[i, PAIR_STRIDE + H_TIPZ] = e_hat[2]
         steps[p, i, S_ITER] = n_iter
         steps[p, i, S_MAXIT] = max_iter
         steps[p, i, S_NOTCONV] = n_notconv
         steps[p, i, S_LIMITED] = n_limited
         steps[p, i, S_DEGEN] = n_degen
         steps[p, i, S_SWEEPS] = n_sweeps
-        if opts[O_HISTORY] == 1 and p == 0:
-            history[i, H_TIPX] = e_hat[0]
-            history[i, H_TIPY] = e_hat[1]
-            history[i, H_TIPZ] = e_hat[2]
 
 
-# reduced channels
-R_LIFT, R_THRUST, R_PAERO, R_PINER, R_FZAERO, R_FYAERO, R_UREF = range(7)
-R_ITER, R_MAXIT, R_NOTCONV, R_LIMITED, R_DEGEN, R_SWEEPS = range(7, 13)
-N_REDUCED = 13
+# reduced channels: the 7 pair channels of each pair (power |.| or positive part), then counters
+R_ITER, R_MAXIT, R_NOTCONV, R_LIMITED, R_DEGEN, R_SWEEPS = range(14, 20)
+N_REDUCED = 20
 
 
 @ti.kernel
@@ -480,16 +567,16 @@ def reduce_cycle(steps: ti.types.ndarray(), positive_part: ti.i32, out: ti.types
     n_particles = steps.shape[0]
     n_time = steps.shape[1]
     for p in range(n_particles):
-        acc = ti.Vector([0.0] * 7)
+        acc = ti.Vector([0.0] * (MAX_PAIRS * PAIR_STRIDE))
         n_iter, n_nc, n_lim, n_deg, n_sw = 0.0, 0.0, 0.0, 0.0, 0.0
         max_it = 0.0
         for i in range(n_time):
             w = 1.0
             if i == 0 or i == n_time - 1:
                 w = 0.5
-            for ch in ti.static(range(7)):
+            for ch in ti.static(range(MAX_PAIRS * PAIR_STRIDE)):
                 x = steps[p, i, ch]
-                if ti.static(ch == S_PAERO or ch == S_PINER):
+                if ti.static(ch % PAIR_STRIDE == P_PAERO or ch % PAIR_STRIDE == P_PINER):
                     if positive_part == 1:
                         x = ti.max(x, 0.0)
                     else:
@@ -501,7 +588,7 @@ def reduce_cycle(steps: ti.types.ndarray(), positive_part: ti.i32, out: ti.types
             n_deg += steps[p, i, S_DEGEN]
             n_sw += steps[p, i, S_SWEEPS]
             max_it = ti.max(max_it, steps[p, i, S_MAXIT])
-        for ch in ti.static(range(7)):
+        for ch in ti.static(range(MAX_PAIRS * PAIR_STRIDE)):
             out[p, ch] = acc[ch] / (n_time - 1)
         out[p, R_ITER] = n_iter
         out[p, R_MAXIT] = max_it

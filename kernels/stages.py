@@ -4,8 +4,8 @@ same `ti.func`s, so the cost of a stage is the difference between consecutive pr
 They write one checksum per (particle, step), so the compiler cannot drop the work."""
 import taichi as ti
 
-from .bemt import (C_A0, C_ALIM, C_CD0, C_CD90, C_CT, C_FLOOR, C_NWING, C_SPAN, C_SPEED, C_TOL, O_ALPHA,
-                   O_DERIV, O_DIRECTION, O_FRAME, O_MAXIT, O_PITCHSIGN, O_TIPLOSS, PI, rotation_beta,
+from .bemt import (C_A0, C_ALIM, C_FLOOR, C_NWING, C_SPEED, C_TOL, O_ALPHA, O_DERIV, O_DIRECTION, O_FRAME,
+                   O_MAXIT, O_PITCHSIGN, O_TIPLOSS, PI, W_CD0, W_CD90, W_CT, W_SPAN, rotation_beta,
                    solve_induction, step_kinematics, stroke_to_wing)
 
 
@@ -25,11 +25,11 @@ def kinematics_only(params: ti.types.ndarray(), n_time: ti.i32, opts: ti.types.n
 
 @ti.kernel
 def kinematics_and_induction(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.types.ndarray(),
-                             n_time: ti.i32, consts: ti.types.ndarray(), opts: ti.types.ndarray(),
-                             out: ti.types.ndarray()):
-    """Kinematics plus the induction solve of every element (no forces)."""
+                             n_time: ti.i32, wing_consts: ti.types.ndarray(), consts: ti.types.ndarray(),
+                             opts: ti.types.ndarray(), out: ti.types.ndarray()):
+    """Kinematics plus the induction solve of every element of the first pair (no forces)."""
     n_particles = params.shape[0]
-    n_span = r.shape[0]
+    n_span = r.shape[1]
     for idx in range(n_particles * n_time):
         p = idx // n_time
         i = idx % n_time
@@ -46,11 +46,11 @@ def kinematics_and_induction(params: ti.types.ndarray(), r: ti.types.ndarray(), 
         c_eta, s_eta = ti.cos(eta), ti.sin(eta)
         acc = 0.0
         for k in range(n_span):
-            Vw = r[k] * q_de + q_vf
-            sigma = consts[C_NWING] * chord[k] / (2.0 * PI * r[k])
+            Vw = r[0, k] * q_de + q_vf
+            sigma = consts[C_NWING] * chord[0, k] / (2.0 * PI * r[0, k])
             a, ap, it, conv, lim, deg, sw = solve_induction(
-                Vw[1], Vw[2], c_eta, s_eta, eta, r[k] / consts[C_SPAN], sigma, consts[C_CT], consts[C_CD0],
-                consts[C_CD90], consts[C_NWING], consts[C_TOL], consts[C_FLOOR], consts[C_A0], consts[C_ALIM],
-                opts[O_MAXIT], opts[O_TIPLOSS], opts[O_ALPHA])
+                Vw[1], Vw[2], c_eta, s_eta, eta, r[0, k] / wing_consts[0, W_SPAN], sigma, wing_consts[0, W_CT],
+                wing_consts[0, W_CD0], wing_consts[0, W_CD90], consts[C_NWING], consts[C_TOL], consts[C_FLOOR],
+                consts[C_A0], consts[C_ALIM], opts[O_MAXIT], opts[O_TIPLOSS], opts[O_ALPHA])
             acc += a + ap
         out[p, i] = acc

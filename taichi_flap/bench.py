@@ -99,9 +99,8 @@ def run(n_particles=140, n_span=100, n_time=1000, repeats=5, ref_particles=4, re
     params = workload(n_particles)
     dtype = engine._dtype
     p_dev = params.astype(dtype)
-    r, dr, c = model.span_stations(insect.wing, n_span)
-    consts, codes = engine._constants(insect, flight, opts, n_span)
-    r_d, c_d = r.astype(dtype), c.astype(dtype)
+    r_d, c_d, _ = engine._stations(insect, n_span)
+    wing_consts, consts, codes = engine._constants(insect, flight, opts, n_span)
     out = np.zeros((n_particles, n_time), dtype=dtype)
     steps = np.zeros((n_particles, n_time, bemt.N_STEP), dtype=dtype)
     red = np.zeros((n_particles, bemt.N_REDUCED), dtype=dtype)
@@ -112,7 +111,7 @@ def run(n_particles=140, n_span=100, n_time=1000, repeats=5, ref_particles=4, re
         ti.sync()
 
     t_kin = _median_time(lambda: (stages.kinematics_only(p_dev, n_time, codes, out), sync()), repeats)
-    t_kin_ind = _median_time(lambda: (stages.kinematics_and_induction(p_dev, r_d, c_d, n_time, consts, codes,
+    t_kin_ind = _median_time(lambda: (stages.kinematics_and_induction(p_dev, r_d, c_d, n_time, wing_consts, consts, codes,
                                                                       out), sync()), repeats)
     t_fused_off = _median_time(lambda: engine.evaluate(params, insect, flight, off, res), repeats)
     whole = {}

@@ -88,6 +88,7 @@ WING_KEYS = {
 MODEL_KEYS = {
     "induced_flow": ("bool", True, None),
     "tip_loss": ("bool", True, None),
+    "slipstream_coupling": ("bool", True, None),
     **{k: ("str" if k != "pitch_phase_sign" else "int", v[0], _choice(*v)) for k, v in model.OPTION_CHOICES.items()},
 }
 INDUCTION_KEYS = {

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from .case import CaseError, load_case
 
-SUBCOMMANDS = ("validate", "bench")
+SUBCOMMANDS = ("validate", "bench", "study")
 
 
 def _engine_for(settings):
@@ -123,6 +123,10 @@ def main(argv=None) -> int:
     try:
         if argv and argv[0] == "validate":
             return run_validate(argv[1:])
+        if argv and argv[0] == "study":
+            from .studies import main as study_main
+
+            return study_main(argv[1:])
         if argv and argv[0] == "bench":
             from .bench import main as bench_main
 
@@ -131,7 +135,8 @@ def main(argv=None) -> int:
             print(__doc__.strip())
             print("\nusage: python -m taichi_flap CASE.yaml [--out DIR] [--no-figures] [--pdf]\n"
                   "       python -m taichi_flap validate [--quick] [--options] [--json FILE]\n"
-                  "       python -m taichi_flap bench [--quick] [--json FILE]")
+                  "       python -m taichi_flap bench [--quick] [--json FILE]\n"
+                  "       python -m taichi_flap study {sensitivity,convergence} CASE.yaml [--out DIR]")
             return 0 if argv else 2
         return run_case(argv)
     except CaseError as err:

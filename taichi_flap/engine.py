@@ -20,7 +20,7 @@ OPTION_CODES = {
     "frame_order": {"eq_3_21": 0, "printed": 1},
     "angle_of_attack": {"velocity": 0, "printed": 1},
     "flight_direction": {"-y": 0, "+y": 1},
-    "power_pairing": {"thesis": 0, "rigid_body": 1},
+    "power_pairing": {"rigid_body": 0, "thesis": 1},
     "wing_inertia": {"eq_3_15": 0, "dalembert": 1},
     "derivatives": {"finite_difference": 0, "analytic": 1},
 }
@@ -82,29 +82,33 @@ class Engine:
 
     # -- inputs ------------------------------------------------------------------------------
     def _constants(self, insect, flight, options, n_span):
+        """Per-pair constants (one row per wing pair), shared constants and option codes."""
         b = self._bemt
-        wing = insect.wing
+        pairs = insect.pairs
+        wing_consts = np.zeros((len(pairs), b.N_WING_CONSTS), dtype=self._dtype)
+        for w, wing in enumerate(pairs):
+            row = wing_consts[w]
+            row[b.W_SPAN] = wing.span
+            row[b.W_CT] = model.translational_coefficient(wing)
+            row[b.W_CD0] = wing.drag_coefficient_0
+            row[b.W_CD90] = wing.drag_coefficient_90
+            row[b.W_CR] = wing.rotational_coefficient
+            row[b.W_MU1] = wing.viscous_torque_mu1
+            row[b.W_MU2] = wing.viscous_torque_mu2
+            row[b.W_THICK] = wing.thickness
+            row[b.W_R2] = model.radius_of_gyration(wing)
+            row[b.W_DR] = wing.span / n_span
         consts = np.zeros(b.N_CONSTS, dtype=self._dtype)
-        consts[b.C_SPAN] = wing.span
-        consts[b.C_CT] = model.translational_coefficient(wing)
-        consts[b.C_CD0] = wing.drag_coefficient_0
-        consts[b.C_CD90] = wing.drag_coefficient_90
-        consts[b.C_CR] = wing.rotational_coefficient
-        consts[b.C_MU1] = wing.viscous_torque_mu1
-        consts[b.C_MU2] = wing.viscous_torque_mu2
-        consts[b.C_THICK] = wing.thickness
         consts[b.C_RHO] = flight.air_density
         consts[b.C_SPEED] = flight.speed
         consts[b.C_BODY_MASS] = insect.body_mass
         consts[b.C_GRAVITY] = model.GRAVITY
         consts[b.C_NWING] = model.WINGS_PER_PAIR
-        consts[b.C_R2] = model.radius_of_gyration(wing)
         ind = options.induction
         consts[b.C_TOL] = ind.tolerance
         consts[b.C_FLOOR] = ind.tolerance_floor
         consts[b.C_A0] = ind.initial
         consts[b.C_ALIM] = ind.limit
-        consts[b.C_DR] = wing.span / n_span
         opts = np.zeros(b.N_OPTS, dtype=np.int32)
         opts[b.O_INDUCED] = int(bool(options.induced_flow))
         opts[b.O_TIPLOSS] = int(bool(options.tip_loss))
@@ -117,26 +121,36 @@ class Engine:
         opts[b.O_DERIV] = OPTION_CODES["derivatives"][options.derivatives]
         opts[b.O_MAXIT] = int(ind.max_iterations)
         opts[b.O_K75] = int(np.floor(0.75 * n_span))
-        return consts, opts
+        opts[b.O_NPAIRS] = len(pairs)
+        opts[b.O_COUPLING] = int(bool(options.slipstream_coupling))
+        return wing_consts, consts, opts
+
+    def _stations(self, insect, n_span):
+        """r, chord and mass per unit span of every pair, shape (n_pairs, n_span)."""
+        rows = []
+        for wing in insect.pairs:
+            r, dr, c = model.span_stations(wing, n_span)
+            rows.append((r, c, wing.mass * c / (np.sum(c) * dr)))
+        return [np.ascontiguousarray(np.stack([row[j] for row in rows]), dtype=self._dtype) for j in range(3)]
 
     # -- evaluation ----------------------------------------------------------------------------
     def evaluate(self, params, insect, flight, options, resolution, histories=False) -> dict:
         b = self._bemt
+        n_pairs = len(insect.pairs)
         params = np.ascontiguousarray(np.atleast_2d(params), dtype=self._dtype)
-        if params.shape[1] != model.N_PARAMETERS:
-            raise ValueError(f"params must have {model.N_PARAMETERS} columns, got {params.shape[1]}")
+        if params.shape[1] != model.N_PARAMETERS * n_pairs:
+            raise ValueError(f"params must have {model.N_PARAMETERS * n_pairs} columns for {n_pairs} wing "
+                             f"pair(s), got {params.shape[1]}")
         n_p = params.shape[0]
         n_s, n_t = int(resolution.span_elements), int(resolution.time_steps)
         if n_t < 3 or n_s < 1:
             raise ValueError("need at least 3 time steps and 1 span element")
-        r, dr, c = model.span_stations(insect.wing, n_s)
-        mass_per_span = insect.wing.mass * c / (np.sum(c) * dr)
-        consts, opts = self._constants(insect, flight, options, n_s)
+        r, c, mass_per_span = self._stations(insect, n_s)
+        wing_consts, consts, opts = self._constants(insect, flight, options, n_s)
         opts[b.O_HISTORY] = int(bool(histories))
         steps = np.zeros((n_p, n_t, b.N_STEP), dtype=self._dtype)
         history = np.zeros((n_t, b.N_HIST) if histories else (1, b.N_HIST), dtype=self._dtype)
-        b.evaluate_swarm(params, r.astype(self._dtype), c.astype(self._dtype),
-                         mass_per_span.astype(self._dtype), n_t, consts, opts, steps, history)
+        b.evaluate_swarm(params, r, c, mass_per_span, n_t, wing_consts, consts, opts, steps, history)
         reduced = np.zeros((n_p, b.N_REDUCED), dtype=self._dtype)
         b.reduce_cycle(steps, int(options.negative_power == "positive_part"), reduced)
         return self._results(reduced, steps, history, params, insect, flight, n_s, n_t, histories)
@@ -144,18 +158,28 @@ class Engine:
     def _results(self, red, steps, history, params, insect, flight, n_s, n_t, histories):
         b = self._bemt
         red = red.astype(np.float64)
-        area = model.wing_area(insect.wing)
-        u_ref = red[:, b.R_UREF]
-        q = 0.5 * flight.air_density * u_ref**2 * model.WINGS_PER_PAIR * area
-        n_el = float(n_s * n_t)
+        n_pairs = len(insect.pairs)
+        stride = b.PAIR_STRIDE
+
+        def pair(ch):  # (P, n_pairs)
+            return np.stack([red[:, w * stride + ch] for w in range(n_pairs)], axis=1)
+
+        q = sum(0.5 * flight.air_density * red[:, w * stride + b.P_UREF] ** 2 * model.WINGS_PER_PAIR
+                * model.wing_area(wing) for w, wing in enumerate(insect.pairs))
+        n_el = float(n_s * n_t * n_pairs)
+        by_pair = {
+            "lift_to_weight_by_pair": pair(b.P_LIFT),
+            "thrust_to_weight_by_pair": pair(b.P_THRUST),
+            "power_aero_per_kg_by_pair": pair(b.P_PAERO),
+            "power_inertial_per_kg_by_pair": pair(b.P_PINER),
+        }
         out = {
-            "lift_to_weight": red[:, b.R_LIFT],
-            "thrust_to_weight": red[:, b.R_THRUST],
-            "power_aero_per_kg": red[:, b.R_PAERO],
-            "power_inertial_per_kg": red[:, b.R_PINER],
-            "power_total_per_kg": red[:, b.R_PAERO] + red[:, b.R_PINER],
-            "mean_lift_coefficient": red[:, b.R_FZAERO] / q,
-            "mean_drag_coefficient": red[:, b.R_FYAERO] / q,
+            "lift_to_weight": by_pair["lift_to_weight_by_pair"].sum(axis=1),
+            "thrust_to_weight": by_pair["thrust_to_weight_by_pair"].sum(axis=1),
+            "power_aero_per_kg": by_pair["power_aero_per_kg_by_pair"].sum(axis=1),
+            "power_inertial_per_kg": by_pair["power_inertial_per_kg_by_pair"].sum(axis=1),
+            "mean_lift_coefficient": pair(b.P_FZAERO).sum(axis=1) / q,
+            "mean_drag_coefficient": pair(b.P_FYAERO).sum(axis=1) / q,
             "induction_mean_iterations": red[:, b.R_ITER] / n_el,
             "induction_max_iterations": red[:, b.R_MAXIT],
             "induction_not_converged_fraction": red[:, b.R_NOTCONV] / n_el,
@@ -163,20 +187,38 @@ class Engine:
             "induction_degenerate_fraction": red[:, b.R_DEGEN] / n_el,
             # engine only: sweeps actually computed (the 2-cycle shortcut skips the rest)
             "induction_sweeps_per_element_step": red[:, b.R_SWEEPS] / n_el,
+            **by_pair,
         }
+        out["power_total_per_kg"] = out["power_aero_per_kg"] + out["power_inertial_per_kg"]
         if histories:
             st = steps.astype(np.float64)
+            h = history.astype(np.float64)
             f = params[:, 0].astype(np.float64)
+
+            def pair_t(ch):  # (P, n_t, n_pairs)
+                return np.stack([st[:, :, w * stride + ch] for w in range(n_pairs)], axis=2)
+
+            def hist(ch):  # (1, n_t, n_pairs)
+                return np.stack([h[:, w * stride + ch] for w in range(n_pairs)], axis=1)[None]
+
+            tip = np.stack([h[:, w * stride + b.H_TIPX:w * stride + b.H_TIPZ + 1] for w in range(n_pairs)],
+                           axis=1)[None]
             out.update({
                 "time": np.arange(n_t)[None, :] / (f[:, None] * (n_t - 1)),
-                "lift_to_weight_t": st[:, :, b.S_LIFT],
-                "thrust_to_weight_t": st[:, :, b.S_THRUST],
-                "power_aero_t": st[:, :, b.S_PAERO],
-                "power_inertial_t": st[:, :, b.S_PINER],
-                "alpha_75": history[None, :, b.H_ALPHA].astype(np.float64),
-                "w_rel_75": history[None, :, b.H_WREL].astype(np.float64),
-                "axial_induction_75": history[None, :, b.H_A].astype(np.float64),
-                "radial_induction_75": history[None, :, b.H_AP].astype(np.float64),
-                "tip_path": history[None, :, b.H_TIPX:b.H_TIPZ + 1].astype(np.float64),
+                "lift_to_weight_t": pair_t(b.P_LIFT).sum(axis=2),
+                "thrust_to_weight_t": pair_t(b.P_THRUST).sum(axis=2),
+                "power_aero_t": pair_t(b.P_PAERO).sum(axis=2),
+                "power_inertial_t": pair_t(b.P_PINER).sum(axis=2),
+                "lift_to_weight_t_by_pair": pair_t(b.P_LIFT),
+                "power_aero_t_by_pair": pair_t(b.P_PAERO),
+                "power_inertial_t_by_pair": pair_t(b.P_PINER),
+                "alpha_75_by_pair": hist(b.H_ALPHA),
+                "w_rel_75_by_pair": hist(b.H_WREL),
+                "axial_induction_75_by_pair": hist(b.H_A),
+                "radial_induction_75_by_pair": hist(b.H_AP),
+                "tip_path_by_pair": tip,
             })
+            for key in ("alpha_75", "w_rel_75", "axial_induction_75", "radial_induction_75"):
+                out[key] = out[key + "_by_pair"][:, :, 0]
+            out["tip_path"] = tip[:, :, 0, :]
         return out

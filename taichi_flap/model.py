@@ -87,11 +87,12 @@ class ModelOptions:
     frame_order: str = "eq_3_21"  # or "printed"
     angle_of_attack: str = "velocity"  # or "printed"
     flight_direction: str = "-y"  # or "+y"
-    power_pairing: str = "thesis"  # or "rigid_body"
+    power_pairing: str = "rigid_body"  # or "thesis"
     negative_power: str = "abs"  # or "positive_part"
-    wing_inertia: str = "eq_3_15"  # or "dalembert"
+    wing_inertia: str = "dalembert"  # or "eq_3_15"
     pitch_phase_sign: int = 1  # or -1
     derivatives: str = "finite_difference"  # or "analytic"
+    slipstream_coupling: bool = True  # tandem wings: hindwing v_z x (1 + a_f) (Eq. 3-44)
     induction: InductionSettings = field(default_factory=InductionSettings)
 
     def as_dict(self) -> dict:
@@ -102,9 +103,9 @@ OPTION_CHOICES = {
     "frame_order": ("eq_3_21", "printed"),
     "angle_of_attack": ("velocity", "printed"),
     "flight_direction": ("-y", "+y"),
-    "power_pairing": ("thesis", "rigid_body"),
+    "power_pairing": ("rigid_body", "thesis"),
     "negative_power": ("abs", "positive_part"),
-    "wing_inertia": ("eq_3_15", "dalembert"),
+    "wing_inertia": ("dalembert", "eq_3_15"),
     "pitch_phase_sign": (1, -1),
     "derivatives": ("finite_difference", "analytic"),
 }
@@ -112,10 +113,18 @@ OPTION_CHOICES = {
 
 @dataclass(frozen=True)
 class Insect:
-    """An insect with one wing pair (hawk moth). SI units."""
+    """An insect with one wing pair (hawk moth) or two in tandem (dragonfly). SI units.
+
+    `wing` is the (fore)wing pair; `hindwing`, when given, is the second pair in the forewing's
+    slipstream (3.2.2). The parameter vector is 14 numbers per pair."""
 
     body_mass: float  # m_insect, kg
     wing: Wing
+    hindwing: Wing | None = None
+
+    @property
+    def pairs(self) -> tuple:
+        return (self.wing,) if self.hindwing is None else (self.wing, self.hindwing)
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,11 @@ speed and recomputes the wing geometry itself (it does not call the geometry fun
 Equation numbers in the comments (``Eq. 3-xx``) are those of the thesis; section numbers (``§n``)
 are those of ``docs/MODEL.md``.
 
+An insect has one wing pair or two in tandem (dragonfly, §12, thesis 3.2.2): every pair is
+evaluated by :func:`_evaluate_pair` with its own geometry and time grid; the hindwing sees the
+forewing's axial induction through its normal velocity (Eq. 3-44), and the pairs' forces and
+treated powers are added (Eqs. 3-48, 3-49).
+
 Public entry point: :func:`evaluate`.
 """
 from __future__ import annotations
@@ -68,6 +73,24 @@ HISTORY_KEYS = (
     "axial_induction_75",
     "radial_induction_75",
     "tip_path",
+)
+# Tandem wings (§12): per-pair cycle means, shape (P, n_pairs), also for one pair (n_pairs = 1).
+PAIR_OUTPUT_KEYS = (
+    "lift_to_weight_by_pair",
+    "thrust_to_weight_by_pair",
+    "power_aero_per_kg_by_pair",
+    "power_inertial_per_kg_by_pair",
+)
+# Per-pair histories, shape (P, n_t, n_pairs) ("tip_path_by_pair": (P, n_t, n_pairs, 3)).
+PAIR_HISTORY_KEYS = (
+    "alpha_75_by_pair",
+    "w_rel_75_by_pair",
+    "axial_induction_75_by_pair",
+    "radial_induction_75_by_pair",
+    "tip_path_by_pair",
+    "power_aero_t_by_pair",
+    "power_inertial_t_by_pair",
+    "lift_to_weight_t_by_pair",
 )
 
 
@@ -394,25 +417,39 @@ def _cross(a, b):
     return np.cross(a, b, axis=-1)
 
 
+def _pair_columns(insect: Insect) -> int:
+    """Width of the parameter vector: 14 per wing pair (§1, §12)."""
+    return N_PARAMETERS * len(insect.pairs)
+
+
+_PARAMETER_SYMBOLS = ("f", "beta", "phi_m", "theta_m", "eta_m", "phi_0", "theta_0", "eta_0",
+                      "Phi_phi", "Phi_theta", "Phi_eta", "K", "N", "C_eta")
+
+
 def evaluate(params, insect: Insect, flight: FlightCondition, options: ModelOptions, resolution: Resolution, histories=False,
              diagnostics=False) -> dict:
     """Cycle-averaged performance of P kinematic parameter sets (docs/MODEL.md).
 
-    params: (P, 14) array in SI (angles in rad, f in Hz), order of model.PARAMETER_NAMES.
-    Returns a dict of float64 arrays of shape (P,) (see OUTPUT_KEYS) and, with histories=True,
-    also the time histories of HISTORY_KEYS, shape (P, n_t) ("tip_path": (P, n_t, 3)).
+    params: (P, 14) array for one wing pair, or (P, 28) for tandem wings (forewing columns 0..13,
+    hindwing 14..27, §12), in SI (angles in rad, f in Hz), order of model.PARAMETER_NAMES per pair.
+    Returns a dict of float64 arrays: OUTPUT_KEYS of shape (P,) (totals over the pairs) and
+    PAIR_OUTPUT_KEYS of shape (P, n_pairs); with histories=True also HISTORY_KEYS, shape (P, n_t)
+    ("tip_path": (P, n_t, 3); the 75 % element quantities, "time" and "tip_path" are those of the
+    forewing, the L/W, T/W and power histories are totals over the pairs), and PAIR_HISTORY_KEYS,
+    shape (P, n_t, n_pairs) ("tip_path_by_pair": (P, n_t, n_pairs, 3)).
+    With diagnostics=True also "power_aero_work_rate_t" (P, n_t), summed over the pairs.
     """
     params = np.atleast_2d(np.asarray(params, dtype=np.float64))
-    if params.shape[1] != N_PARAMETERS:
-        raise ValueError(f"params must have {N_PARAMETERS} columns, got shape {params.shape}")
+    wings = insect.pairs
+    n_pairs = len(wings)
+    n_cols = _pair_columns(insect)
+    if params.ndim != 2 or params.shape[1] != n_cols:
+        raise ValueError(
+            f"params must have {n_cols} columns ({N_PARAMETERS} per wing pair, {n_pairs} pair(s)), got shape {params.shape}"
+        )
     n_s, n_t = int(resolution.span_elements), int(resolution.time_steps)
     if n_t < 3 or n_s < 1:
         raise ValueError("need at least 3 time steps and 1 span element")
-    wing = insect.wing
-    m_insect = insect.body_mass
-    geo = wing_geometry(wing, n_s)
-    r, dr, r_hat, c = geo["r"], geo["dr"], geo["r_hat"], geo["c"]
-    C_t = geo["C_t"]
     s_eta = float(options.pitch_phase_sign)
     if s_eta not in (1.0, -1.0):
         raise ValueError("pitch_phase_sign must be +1 or -1")
@@ -422,16 +459,132 @@ def evaluate(params, insect: Insect, flight: FlightCondition, options: ModelOpti
         d_hat = np.array([0.0, 1.0, 0.0])
     else:
         raise ValueError(f"unknown flight_direction {options.flight_direction!r}")
-    V = float(flight.speed)
-    RHO = float(flight.air_density)  # ρ of this flight condition (shadows the module default)
-
-    names = ("f", "beta", "phi_m", "theta_m", "eta_m", "phi_0", "theta_0", "eta_0",
-             "Phi_phi", "Phi_theta", "Phi_eta", "K", "N", "C_eta")
-    p = {k: params[:, i : i + 1] for i, k in enumerate(names)}  # each (P, 1)
     P = params.shape[0]
+    common = dict(
+        m_insect=insect.body_mass,
+        V=float(flight.speed),
+        rho=float(flight.air_density),  # ρ of this flight condition
+        d_hat=d_hat,
+        s_eta=s_eta,
+        options=options,
+        n_s=n_s,
+        n_t=n_t,
+        diagnostics=diagnostics,
+    )
+
+    # --- forewing (or the only pair): §2-§11 as for a single wing (Eq. 3-43 is Eq. 3-29)
+    results = [_evaluate_pair(params[:, 0:N_PARAMETERS], wings[0], vz_factor=None, **common)]
+
+    # --- hindwing in the forewing's slipstream (§12, Eq. 3-44): v_z,h -> v_z,h (1 + a_f), element k of the
+    # hindwing taking a_f of element k of the forewing (same r̂ = (k + ½)/n_s) at the same time index.
+    # With induction off a_f = 0; with slipstream_coupling false the factor is 1 (None: no multiplication).
+    if n_pairs == 2:
+        vz_factor = None
+        if options.induced_flow and options.slipstream_coupling:
+            vz_factor = 1.0 + results[0]["a_ind"]  # (P, n_t, n_s)
+        results.append(_evaluate_pair(params[:, N_PARAMETERS:2 * N_PARAMETERS], wings[1], vz_factor=vz_factor, **common))
+
+    m_insect = insect.body_mass
+
+    def by_pair(key):  # (P, n_pairs) or (P, n_t, n_pairs) ...: pairs on axis 1 for means, on axis 2 for histories
+        return np.stack([res[key] for res in results], axis=1)
+
+    def pair_sum(key):  # sum over the pairs, exact for one pair
+        return np.sum(np.stack([res[key] for res in results], axis=0), axis=0)
+
+    # --- totals (§11, §12): per-pair cycle means (each over its own cycle) added; Eqs. 3-48, 3-49 with W = m_insect g
+    lift_by_pair = by_pair("lift_to_weight")
+    thrust_by_pair = by_pair("thrust_to_weight")
+    p_aero_by_pair = by_pair("power_aero_per_kg")  # P_aero treated (|·| or positive part) per pair
+    p_iner_by_pair = by_pair("power_inertial_per_kg")
+    p_aero = np.sum(p_aero_by_pair, axis=1)
+    p_iner = np.sum(p_iner_by_pair, axis=1)
+    # mean coefficients: summed forces over Σ_pairs ½ρU_ref,pair²·N_wing·S_pair (§12)
+    cl = pair_sum("lift_force_mean") / pair_sum("q_ref")
+    cd = pair_sum("drag_force_mean") / pair_sum("q_ref")
+
+    # induction statistics over all element-steps of all pairs (n_pairs·n_t·n_s per parameter set)
+    if options.induced_flow:
+        iters = np.concatenate([res["iterations"] for res in results], axis=1)  # (P, n_pairs·n_t·n_s)
+        ind_mean = iters.mean(axis=1).astype(np.float64)
+        ind_max = iters.max(axis=1).astype(np.float64)
+        ind_nc = np.concatenate([res["not_converged"] for res in results], axis=1).mean(axis=1)
+        ind_lim = np.concatenate([res["limited"] for res in results], axis=1).mean(axis=1)
+        ind_deg = np.concatenate([res["degenerate"] for res in results], axis=1).mean(axis=1)
+    else:
+        ind_mean = ind_max = ind_nc = ind_lim = ind_deg = np.zeros(P)
+
+    out = {
+        "lift_to_weight": np.sum(lift_by_pair, axis=1),
+        "thrust_to_weight": np.sum(thrust_by_pair, axis=1),
+        "power_aero_per_kg": p_aero,
+        "power_inertial_per_kg": p_iner,
+        "power_total_per_kg": p_aero + p_iner,  # Eq. 3-25
+        "mean_lift_coefficient": cl,
+        "mean_drag_coefficient": cd,
+        "induction_mean_iterations": ind_mean,
+        "induction_max_iterations": ind_max,
+        "induction_not_converged_fraction": ind_nc,
+        "induction_limited_fraction": ind_lim,
+        "induction_degenerate_fraction": ind_deg,
+    }
+    out = {k: np.asarray(val, dtype=np.float64).reshape(P) for k, val in out.items()}
+    out.update(
+        lift_to_weight_by_pair=lift_by_pair,
+        thrust_to_weight_by_pair=thrust_by_pair,
+        power_aero_per_kg_by_pair=p_aero_by_pair,
+        power_inertial_per_kg_by_pair=p_iner_by_pair,
+    )
+    for k in PAIR_OUTPUT_KEYS:
+        out[k] = np.asarray(out[k], dtype=np.float64).reshape(P, n_pairs)
+
+    if diagnostics:
+        out["power_aero_work_rate_t"] = pair_sum("power_aero_work_rate_t")
+
+    if histories:
+        fore = results[0]
+        out.update(
+            time=np.array(fore["t"], dtype=np.float64),  # the forewing's time grid
+            lift_to_weight_t=pair_sum("lift_to_weight_t"),
+            thrust_to_weight_t=pair_sum("thrust_to_weight_t"),
+            power_aero_t=pair_sum("power_aero") / m_insect,  # signed, summed over pairs before any |·|
+            power_inertial_t=pair_sum("power_inertial") / m_insect,
+            alpha_75=np.array(fore["alpha_75"]),
+            w_rel_75=np.array(fore["w_rel_75"]),
+            axial_induction_75=np.array(fore["axial_induction_75"]),
+            radial_induction_75=np.array(fore["radial_induction_75"]),
+            tip_path=np.array(fore["tip_path"]),
+            alpha_75_by_pair=np.stack([res["alpha_75"] for res in results], axis=2),
+            w_rel_75_by_pair=np.stack([res["w_rel_75"] for res in results], axis=2),
+            axial_induction_75_by_pair=np.stack([res["axial_induction_75"] for res in results], axis=2),
+            radial_induction_75_by_pair=np.stack([res["radial_induction_75"] for res in results], axis=2),
+            tip_path_by_pair=np.stack([res["tip_path"] for res in results], axis=2),  # (P, n_t, n_pairs, 3)
+            power_aero_t_by_pair=np.stack([res["power_aero"] / m_insect for res in results], axis=2),
+            power_inertial_t_by_pair=np.stack([res["power_inertial"] / m_insect for res in results], axis=2),
+            lift_to_weight_t_by_pair=np.stack([res["lift_to_weight_t"] for res in results], axis=2),
+        )
+    return out
+
+
+def _evaluate_pair(params14, wing: Wing, *, m_insect, V, rho, d_hat, s_eta, options: ModelOptions, n_s, n_t,
+                   vz_factor=None, diagnostics=False) -> dict:
+    """One wing pair, §2-§11: params14 (P, 14) in SI, wing geometry and coefficients of this pair.
+
+    vz_factor: None, or (P, n_t, n_s) multiplying the wing-frame normal velocity v_z before the
+    induction and in the final w_z (hindwing in the forewing's slipstream, §12, Eq. 3-44).
+    Returns a dict: per-pair cycle means (P,), signed histories (P, n_t), the final axial
+    induction a (P, n_t, n_s), the induction counters (P, n_t·n_s) and the 75 % element histories.
+    """
+    RHO = rho  # ρ of this flight condition (shadows the module default)
+    geo = wing_geometry(wing, n_s)
+    r, dr, r_hat, c = geo["r"], geo["dr"], geo["r_hat"], geo["c"]
+    C_t = geo["C_t"]
+
+    p = {k: params14[:, i : i + 1] for i, k in enumerate(_PARAMETER_SYMBOLS)}  # each (P, 1)
+    P = params14.shape[0]
     f = p["f"]
 
-    # --- time grid (3.1.4, Eqs. 3-9..3-11): n_t points over one cycle, both ends included
+    # --- time grid (3.1.4, Eqs. 3-9..3-11): n_t points over one cycle of this pair, both ends included
     dt = 1.0 / (f * (n_t - 1))  # (P, 1)
     t = np.arange(n_t)[None, :] * dt  # (P, T)
 
@@ -474,6 +627,8 @@ def evaluate(params, insect: Insect, flight: FlightCondition, options: ModelOpti
     rr = r[None, None, :]  # (1, 1, S)
     vy = rr * Qde[..., 1:2] + V * Qd[..., 1:2]  # V_w = Q (v_flap,e + V d̂), Eq. 3-12
     vz = rr * Qde[..., 2:3] + V * Qd[..., 2:3]
+    if vz_factor is not None:
+        vz = vz * vz_factor  # hindwing: v_z (1 + a_f) of the forewing, Eq. 3-44 (§12)
     u_f = rr * RQde[..., 1:2]  # flapping-only blade-frame velocity (Eq. 3-15)
     v_f = rr * RQde[..., 2:3]
     a_u = rr * RQdde[..., 1:2]  # a_η = R_η a_φ (NOTES 7)
@@ -486,7 +641,8 @@ def evaluate(params, insect: Insect, flight: FlightCondition, options: ModelOpti
     r_hat3 = np.broadcast_to(r_hat[None, None, :], shape)
     c3 = c[None, None, :]
 
-    # --- induced flow (§6)
+    # --- induced flow (§6); for the hindwing v_z already carries (1 + a_f), so ψ is Eq. 3-44
+    counters = {}
     if options.induced_flow:
         sigma = N_WING * c / (2.0 * math.pi * r)  # Eq. 3-42
         sigma3 = np.broadcast_to(sigma[None, None, :], shape)
@@ -497,19 +653,19 @@ def evaluate(params, insect: Insect, flight: FlightCondition, options: ModelOpti
         a_ind = a_f.reshape(shape)
         ap_ind = ap_f.reshape(shape)
         n_el = n_t * n_s
-        ind_mean = iters.reshape(P, n_el).mean(axis=1).astype(np.float64)
-        ind_max = iters.reshape(P, n_el).max(axis=1).astype(np.float64)
-        ind_nc = not_conv.reshape(P, n_el).mean(axis=1)
-        ind_lim = lim.reshape(P, n_el).mean(axis=1)
-        ind_deg = deg.reshape(P, n_el).mean(axis=1)
+        counters = dict(
+            iterations=iters.reshape(P, n_el),
+            not_converged=not_conv.reshape(P, n_el),
+            limited=lim.reshape(P, n_el),
+            degenerate=deg.reshape(P, n_el),
+        )
     else:
         a_ind = np.zeros(shape)
         ap_ind = np.zeros(shape)
-        ind_mean = ind_max = ind_nc = ind_lim = ind_deg = np.zeros(P)
 
     # final a, a' -> w, u, v, α once more for the forces (§6)
     wy = vy * (1.0 - ap_ind)  # Eq. 3-29
-    wz = vz * (1.0 + a_ind)
+    wz = vz * (1.0 + a_ind)  # Eq. 3-29 (Eq. 3-44 for the hindwing)
     u, v, alpha = _blade_flow(wy, wz, ceta, seta, eta3, options.angle_of_attack)
 
     # --- forces per unit span in the blade frame (§8, Eqs. 3-13..3-18)
@@ -568,8 +724,8 @@ def evaluate(params, insect: Insect, flight: FlightCondition, options: ModelOpti
     Fe_iner, M_iner = span_sums(Fx_in, Fy_in, Fz_in)
 
     weight = m_insect * GRAVITY
-    lw_t = N_WING * (Fe_aero[..., 2] + Fe_iner[..., 2]) / weight  # Eq. 3-20
-    tw_t = N_WING * _matvec_d(Fe_aero + Fe_iner, d_hat) / weight  # thrust along the flight direction
+    lw_t = N_WING * (Fe_aero[..., 2] + Fe_iner[..., 2]) / weight  # Eq. 3-20 (this pair's share of Eq. 3-48)
+    tw_t = N_WING * _matvec_d(Fe_aero + Fe_iner, d_hat) / weight  # thrust along the flight direction (Eq. 3-49)
 
     # --- power (§10, Eqs. 3-23, 3-24): power needed from the insect
     if options.power_pairing == "thesis":
@@ -589,26 +745,30 @@ def evaluate(params, insect: Insect, flight: FlightCondition, options: ModelOpti
     else:
         raise ValueError(f"unknown negative_power {options.negative_power!r}")
 
-    # --- cycle means (§11)
-    p_aero = _trapz_mean(P_aero_tr) / m_insect
-    p_iner = _trapz_mean(P_iner_tr) / m_insect
+    # --- cycle means of this pair over its own cycle (§11)
     U_ref = _trapz_mean(geo["r2"] * np.linalg.norm(de_e, axis=-1))  # mean |v_flap| at r2
-    q_ref = 0.5 * RHO * U_ref**2 * N_WING * geo["S"]
-    out = {
-        "lift_to_weight": _trapz_mean(lw_t),
-        "thrust_to_weight": _trapz_mean(tw_t),
-        "power_aero_per_kg": p_aero,
-        "power_inertial_per_kg": p_iner,
-        "power_total_per_kg": p_aero + p_iner,  # Eq. 3-25
-        "mean_lift_coefficient": N_WING * _trapz_mean(Fe_aero[..., 2]) / q_ref,
-        "mean_drag_coefficient": N_WING * _trapz_mean(np.abs(Fe_aero[..., 1])) / q_ref,
-        "induction_mean_iterations": ind_mean,
-        "induction_max_iterations": ind_max,
-        "induction_not_converged_fraction": ind_nc,
-        "induction_limited_fraction": ind_lim,
-        "induction_degenerate_fraction": ind_deg,
-    }
-    out = {k: np.asarray(val, dtype=np.float64).reshape(P) for k, val in out.items()}
+    k75 = int(math.floor(0.75 * n_s))
+    res = dict(
+        t=t,
+        lift_to_weight=_trapz_mean(lw_t),
+        thrust_to_weight=_trapz_mean(tw_t),
+        power_aero_per_kg=_trapz_mean(P_aero_tr) / m_insect,
+        power_inertial_per_kg=_trapz_mean(P_iner_tr) / m_insect,
+        lift_force_mean=N_WING * _trapz_mean(Fe_aero[..., 2]),  # numerator of the mean C_L (§11, §12)
+        drag_force_mean=N_WING * _trapz_mean(np.abs(Fe_aero[..., 1])),  # numerator of the mean C_D
+        q_ref=0.5 * RHO * U_ref**2 * N_WING * geo["S"],  # ½ρU_ref²·N_wing·S of this pair
+        lift_to_weight_t=lw_t,
+        thrust_to_weight_t=tw_t,
+        power_aero=P_aero,  # signed, before |·|
+        power_inertial=P_iner,
+        a_ind=a_ind,
+        alpha_75=alpha[:, :, k75],
+        w_rel_75=w_abs[:, :, k75],
+        axial_induction_75=a_ind[:, :, k75],
+        radial_induction_75=ap_ind[:, :, k75],
+        tip_path=e_hat,
+        **counters,
+    )
 
     if diagnostics:
         # Work rate of the element forces at their own points, element by element (no moments):
@@ -616,23 +776,8 @@ def evaluate(params, insect: Insect, flight: FlightCondition, options: ModelOpti
         F_el_sp = _matvec(B[:, :, None], np.stack([np.zeros(shape), Fy_aero, Fz_aero], -1)) * dr
         v_el_sp = rr[..., None] * _matvec(Rb, de_e)[:, :, None, :]
         work = np.sum(F_el_sp * v_el_sp, axis=(2, 3))
-        out["power_aero_work_rate_t"] = -N_WING * (work + tau_tot * (deta - np.sum(omega * e_s, -1))) / m_insect
-
-    if histories:
-        k75 = int(math.floor(0.75 * n_s))
-        out.update(
-            time=np.array(t, dtype=np.float64),
-            lift_to_weight_t=lw_t,
-            thrust_to_weight_t=tw_t,
-            power_aero_t=P_aero / m_insect,
-            power_inertial_t=P_iner / m_insect,
-            alpha_75=np.array(alpha[:, :, k75]),
-            w_rel_75=np.array(w_abs[:, :, k75]),
-            axial_induction_75=np.array(a_ind[:, :, k75]),
-            radial_induction_75=np.array(ap_ind[:, :, k75]),
-            tip_path=np.array(e_hat),
-        )
-    return out
+        res["power_aero_work_rate_t"] = -N_WING * (work + tau_tot * (deta - np.sum(omega * e_s, -1))) / m_insect
+    return res
 
 
 def _matvec_d(F, d_hat):

@@ -90,21 +90,24 @@ def format_rows(rows) -> str:
 
 
 def option_effects(engine, resolution=None) -> list:
-    """Each reading of the thesis switched alone, on the Table 4-1 kinematics (Table 4-3 rows):
+    """Each reading of the thesis switched alone from the case's readings (the thesis's printed
+    pairing and inertia), on the Table 4-1 kinematics (Table 4-3 rows):
     L/W and P/W without and with induced flow, so a user can see what each choice moves."""
-    variants = [("defaults", {})]
-    defaults = model.ModelOptions()
-    for name, choices in model.OPTION_CHOICES.items():
-        for value in choices:
-            if value != getattr(defaults, name):
-                variants.append((f"{name}={value}", {name: value}))
-    variants.append(("tip_loss=False", {"tip_loss": False}))
+    def variants_of(options):
+        out = [("case readings", {})]
+        for name, choices in model.OPTION_CHOICES.items():
+            for value in choices:
+                if value != getattr(options, name):
+                    out.append((f"{name}={value}", {name: value}))
+        out.append(("tip_loss=False", {"tip_loss": False}))
+        return out
+
     rows = []
     for V in TABLE_4_3:
         case = load_case(case_path(f"hawkmoth_table_4_1_V{V}.yaml"))
         if resolution:
             case = _with_resolution(case, resolution)
-        for label, change in variants:
+        for label, change in variants_of(case.options):
             on, off = evaluate_case(case.with_options(**change), engine, histories=False)
             rows.append({"speed": V, "variant": label,
                          "lift_to_weight_without": float(off["lift_to_weight"][0]),
@@ -118,7 +121,7 @@ def format_option_effects(rows) -> str:
     lines = [f"{'V':>3}  {'variant':<32} {'L/W off':>8} {'L/W on':>8} {'P/W off':>8} {'P/W on':>8}"]
     for r in rows:
         t = TABLE_4_3[r["speed"]]
-        if r["variant"] == "defaults":
+        if r["variant"] == "case readings":
             lines.append(f"{r['speed']:>3}  {'thesis Table 4-3':<32} {t[False][0]:8.3f} {t[True][0]:8.3f} "
                          f"{t[False][3]:8.2f} {t[True][3]:8.2f}")
         lines.append(f"{r['speed']:>3}  {r['variant']:<32} {r['lift_to_weight_without']:8.3f} "

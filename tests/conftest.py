@@ -59,3 +59,34 @@ def engine():
 @pytest.fixture(scope="session")
 def hawkmoth():
     return HAWKMOTH
+
+
+DRAGONFLY = model.Insect(  # Table 5-2, Table 3-4
+    body_mass=121.9e-6,
+    wing=model.Wing(span=27.85e-3, mean_chord=5.88e-3, mass=1.219e-6, drag_coefficient_0=0.12,
+                    drag_coefficient_90=2.71),
+    hindwing=model.Wing(span=26.90e-3, mean_chord=7.68e-3, mass=1.219e-6, drag_coefficient_0=0.14,
+                        drag_coefficient_90=2.85),
+)
+
+
+def random_dragonfly_kinematics(rng, n):
+    """Random valid fore- and hindwing parameter sets within the Table 3-8 ranges (28 columns)."""
+    out = []
+    for theta0 in ((5.0, 30.0), (-30.0, -5.0)):
+        x = np.empty((n, model.N_PARAMETERS))
+        x[:, 0] = rng.uniform(30.0, 45.0, n)
+        x[:, 1] = rng.uniform(5.0, 30.0, n) * DEG
+        x[:, 2] = rng.uniform(30.0, 60.0, n) * DEG
+        x[:, 3] = rng.uniform(1.0, 20.0, n) * DEG
+        x[:, 4] = rng.uniform(1.0, 90.0, n) * DEG
+        x[:, 5] = rng.uniform(-30.0, 30.0, n) * DEG
+        x[:, 6] = rng.uniform(*theta0, n) * DEG
+        x[:, 7] = rng.uniform(-90.0, 90.0, n) * DEG
+        x[:, 8:11] = rng.uniform(-180.0, 180.0, (n, 3)) * DEG
+        x[:, 11] = rng.uniform(0.01, 0.95, n)
+        x[:, 12] = rng.integers(1, 3, n)
+        x[:, 13] = rng.uniform(0.01, 5.0, n)
+        out.append(x)
+    out[1][:, 0] = out[0][:, 0]  # one flapping frequency for both pairs (docs/MODEL.md section 12)
+    return np.hstack(out)

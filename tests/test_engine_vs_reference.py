@@ -100,3 +100,20 @@ def test_batch_rows_are_independent(engine):
         alone = engine.evaluate(params[i:i + 1], HAWKMOTH, flight, model.ModelOptions(), GRID)
         for k in KEYS:
             assert alone[k][0] == batch[k][i], k
+
+
+@pytest.mark.parametrize("coupling", [True, False])
+@pytest.mark.parametrize("speed", [0.0, 1.5])
+def test_tandem_wings_agree(engine, coupling, speed):
+    """Dragonfly fore- and hindwing in one launch (3.2.2): totals, per-pair figures and histories."""
+    from conftest import DRAGONFLY, random_dragonfly_kinematics
+
+    rng = np.random.default_rng(99 + int(coupling))
+    params = random_dragonfly_kinematics(rng, 5)
+    opts = model.ModelOptions(slipstream_coupling=coupling)
+    flight = model.FlightCondition(speed=speed)
+    ours = engine.evaluate(params, DRAGONFLY, flight, opts, GRID, histories=True)
+    ref = reference.evaluate(params, DRAGONFLY, flight, opts, GRID, histories=True)
+    assert_agree(ours, ref, keys=KEYS + reference.PAIR_OUTPUT_KEYS, where=f"tandem coupling={coupling}")
+    hist = reference.HISTORY_KEYS + reference.PAIR_HISTORY_KEYS
+    assert_agree({k: ours[k][:1] for k in hist}, {k: ref[k][:1] for k in hist}, keys=hist, where="tandem histories")

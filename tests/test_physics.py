@@ -24,14 +24,24 @@ def test_doubling_air_density_doubles_aerodynamic_forces(engine):
             np.testing.assert_allclose(two[key], 2.0 * one[key], rtol=1e-12, atol=1e-14)
 
 
-@pytest.mark.parametrize("inertia", ["eq_3_15", "dalembert"])
-def test_massless_wing_has_no_inertial_power(engine, inertia):
+@pytest.mark.parametrize("inertia,pairing", [("eq_3_15", "thesis"), ("dalembert", "thesis"),
+                                              ("dalembert", "rigid_body")])
+def test_massless_wing_has_no_inertial_power(engine, inertia, pairing):
     """m_wing = 0 -> P_iner = 0 exactly, with either inertia model; with mass it is not zero."""
     params = table_4_1(0)[None, :]
-    opts = model.ModelOptions(wing_inertia=inertia)
+    opts = model.ModelOptions(wing_inertia=inertia, power_pairing=pairing)
     massless = replace(HAWKMOTH, wing=replace(HAWKMOTH.wing, mass=0.0))
     assert engine.evaluate(params, massless, model.FlightCondition(), opts, GRID)["power_inertial_per_kg"][0] == 0.0
     assert engine.evaluate(params, HAWKMOTH, model.FlightCondition(), opts, GRID)["power_inertial_per_kg"][0] > 1.0
+
+
+def test_eq_3_15_inertia_does_no_work(engine):
+    """Eq. 3-15's force m'(v eta_dot, -u eta_dot) is perpendicular to the element velocity, so its
+    exact (rigid-body) power is zero to round-off: why `dalembert` is the physical default."""
+    params = np.stack([table_4_1(0), table_4_1(5)])
+    opts = model.ModelOptions(wing_inertia="eq_3_15", power_pairing="rigid_body", derivatives="analytic")
+    res = engine.evaluate(params, HAWKMOTH, model.FlightCondition(5.0), opts, GRID)
+    assert np.all(res["power_inertial_per_kg"] < 1e-9)
 
 
 @pytest.mark.parametrize("induced", [False, True])
