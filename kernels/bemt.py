@@ -31,9 +31,10 @@ PAIR_STRIDE = 7
 # ... then the induction counters of all pairs together
 S_ITER, S_MAXIT, S_NOTCONV, S_LIMITED, S_DEGEN, S_SWEEPS = range(14, 20)
 N_STEP = 20
-# history channels of particle 0: 7 per pair
-H_ALPHA, H_WREL, H_A, H_AP, H_TIPX, H_TIPY, H_TIPZ = range(7)
-N_HIST = 14
+# history channels of particle 0: 10 per pair (HIST_STRIDE)
+H_ALPHA, H_WREL, H_A, H_AP, H_TIPX, H_TIPY, H_TIPZ, H_PHI, H_THETA, H_ETA = range(10)
+HIST_STRIDE = 10
+N_HIST = 20
 
 PI = 3.141592653589793
 
@@ -430,7 +431,7 @@ def pair_step_results(prm, i, n_time, frame, psign, derivatives, pairing, F_aero
     lift = n_wing * (Fe_aero[2] + Fe_iner[2]) / weight  # Eq. 3-20
     thrust = n_wing * direction * (Fe_aero[1] + Fe_iner[1]) / weight
     return (lift, thrust, P_aero / g[C_BODY_MASS], P_iner / g[C_BODY_MASS], n_wing * Fe_aero[2],
-            n_wing * ti.abs(Fe_aero[1]), wc[W_R2] * de.norm(), e_hat)
+            n_wing * ti.abs(Fe_aero[1]), wc[W_R2] * de.norm(), e_hat, ti.Vector([phi, theta, eta]))
 
 
 # ---------------------------------------------------------------- the swarm kernel
@@ -514,12 +515,12 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
                 n_degen += deg
                 n_sweeps += sw
                 if opts[O_HISTORY] == 1 and p == 0 and k == opts[O_K75]:
-                    history[i, PAIR_STRIDE + H_ALPHA] = alpha
-                    history[i, PAIR_STRIDE + H_WREL] = speed
-                    history[i, PAIR_STRIDE + H_A] = a
-                    history[i, PAIR_STRIDE + H_AP] = ap
+                    history[i, HIST_STRIDE + H_ALPHA] = alpha
+                    history[i, HIST_STRIDE + H_WREL] = speed
+                    history[i, HIST_STRIDE + H_A] = a
+                    history[i, HIST_STRIDE + H_AP] = ap
         # --- per pair: back to the stroke plane and earth; moments and power
-        lift, thrust, pa, pi_, fz, fy, uref, e_hat = pair_step_results(
+        lift, thrust, pa, pi_, fz, fy, uref, e_hat, angles = pair_step_results(
             prm0, i, n_time, frame, psign, derivatives, pairing, F_aero0, G_aero0, F_iner0, G_iner0, torque0,
             wc0, g, direction)
         steps[p, i, P_LIFT] = lift
@@ -533,8 +534,11 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
             history[i, H_TIPX] = e_hat[0]
             history[i, H_TIPY] = e_hat[1]
             history[i, H_TIPZ] = e_hat[2]
+            history[i, H_PHI] = angles[0]
+            history[i, H_THETA] = angles[1]
+            history[i, H_ETA] = angles[2]
         if n_pairs == 2:
-            lift, thrust, pa, pi_, fz, fy, uref, e_hat = pair_step_results(
+            lift, thrust, pa, pi_, fz, fy, uref, e_hat, angles = pair_step_results(
                 prm1, i, n_time, frame, psign, derivatives, pairing, F_aero1, G_aero1, F_iner1, G_iner1,
                 torque1, wc1, g, direction)
             steps[p, i, PAIR_STRIDE + P_LIFT] = lift
@@ -545,9 +549,12 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
             steps[p, i, PAIR_STRIDE + P_FYAERO] = fy
             steps[p, i, PAIR_STRIDE + P_UREF] = uref
             if opts[O_HISTORY] == 1 and p == 0:
-                history[i, PAIR_STRIDE + H_TIPX] = e_hat[0]
-                history[i, PAIR_STRIDE + H_TIPY] = e_hat[1]
-                history[i, PAIR_STRIDE + H_TIPZ] = e_hat[2]
+                history[i, HIST_STRIDE + H_TIPX] = e_hat[0]
+                history[i, HIST_STRIDE + H_TIPY] = e_hat[1]
+                history[i, HIST_STRIDE + H_TIPZ] = e_hat[2]
+                history[i, HIST_STRIDE + H_PHI] = angles[0]
+                history[i, HIST_STRIDE + H_THETA] = angles[1]
+                history[i, HIST_STRIDE + H_ETA] = angles[2]
         steps[p, i, S_ITER] = n_iter
         steps[p, i, S_MAXIT] = max_iter
         steps[p, i, S_NOTCONV] = n_notconv

@@ -108,8 +108,11 @@ ENGINE_KEYS = {
     "threads": ("int", None, _range(1, 1024)),
 }
 TOP_KEYS = ("name", "description", "mode", "insect", "flight", "kinematics", "optimise", "model", "resolution",
-            "engine", "compare_shapes")
-MODES = ("evaluate", "hover", "level")
+            "engine", "compare_shapes", "sweep")
+MODES = ("evaluate", "hover", "level", "accelerating")
+OBJECTIVES = ("min_power", "max_efficiency", "max_excess_force")
+PAIR_NAMES = ("forewing", "hindwing")
+SWEEP_KEYS = ("speed_m_s", "available_power_W_per_kg")
 OPTIMISE_KEYS = {
     "parameters": ("parameters", REQUIRED, None),
     "seed": ("int", 1, _range(0, 2**63 - 1)),
@@ -123,6 +126,11 @@ OPTIMISE_KEYS = {
     "available_power_W_per_kg": ("float", 90.0, _positive),
     "body_drag_to_weight": ("float", 0.0, _non_negative),
     "search_resolution": ("resolution", None, None),
+    "search_margin": ("float", 0.005, _range(0, 0.5)),
+    "objective": ("str", None, _choice(*OBJECTIVES)),
+    "executor": ("str", "in_process", _choice("in_process", "processes")),
+    "same_frequency": ("bool", True, None),
+    "workers": ("int", 2, _range(1, 64)),
 }
 
 
@@ -150,6 +158,11 @@ class OptimiseSettings:
     available_power_W_per_kg: float = 90.0  # 60 % flight-muscle ratio x 150 W/kg (3.4.1)
     body_drag_to_weight: float = 0.0
     search_resolution: model.Resolution | None = None
+    search_margin: float = 0.005  # L/W >= L_min (1 + margin) on a coarser search grid
+    objective: str | None = None  # None: the mode's default (docs/MODEL.md, flight modes)
+    executor: str = "in_process"  # sweeps: run conditions in this process or in local processes
+    same_frequency: bool = True  # two pairs: the hindwing flaps at the forewing's frequency
+    workers: int = 2
 
 
 @dataclass(frozen=True)
@@ -168,6 +181,11 @@ class Case:
     compare_shapes: tuple = ()
     mode: str = "evaluate"
     optimise: OptimiseSettings | None = None
+    sweep: tuple = ()  # ((key, value), ...): each value is its own flight condition
+
+    @property
+    def n_pairs(self) -> int:
+        return len(self.insect.pairs)
     raw: dict = field(default_factory=dict, repr=False, compare=False)
 
     def with_wing(self, **changes) -> "Case":
@@ -224,7 +242,7 @@ def _section(path, data, prefix, specs):
             out[key] = _chord_table(path, full, data[key])
             continue
         if kind == "parameters":
-            out[key] = _parameter_bounds(path, full, data[key])
+            out[key] = data[key]  # validated by load_case, which knows the number of wing pairs
             continue
         if kind == "resolution":
             out[key] = model.Resolution(**_section(path, data[key], full, RESOLUTION_KEYS))
@@ -259,7 +277,24 @@ def _chord_table(path, key, data):
     return tuple(span.tolist()), tuple(chord.tolist())
 
 
-def _parameter_bounds(path, key, data):
+def _pair_parameter_bounds(path, key, data, n_pairs):
+    """One wing pair: the 14 keys directly; two pairs: `forewing:` and `hindwing:` sub-mappings.
+    Keys of two pairs come back as 'forewing.frequency_hz', ..."""
+    if n_pairs == 1:
+        return _parameter_bounds(path, key, data)
+    if not isinstance(data, dict) or set(data) != set(PAIR_NAMES):
+        raise CaseError(path, key, "with a hindwing, give the parameters as 'forewing:' and 'hindwing:' mappings")
+    fixed, bounds = {}, {}
+    for name in PAIR_NAMES:
+        f, b = _parameter_bounds(path, f"{key}.{name}", data[name], allow_all_fixed=True)
+        fixed.update({f"{name}.{k}": v for k, v in f.items()})
+        bounds.update({f"{name}.{k}": v for k, v in b.items()})
+    if not bounds:
+        raise CaseError(path, key, "no free parameter: give at least one as [lower, upper]")
+    return fixed, bounds
+
+
+def _parameter_bounds(path, key, data, allow_all_fixed=False):
     """Each of the 14 kinematic parameters: a number (fixed) or [lower, upper] (free)."""
     if not isinstance(data, dict):
         raise CaseError(path, key, "must be a mapping of the 14 kinematic parameters to a value or [lower, upper]")
@@ -290,7 +325,7 @@ def _parameter_bounds(path, key, data):
             if not ok:
                 raise CaseError(path, full, f"{msg}, got {value!r}")
             fixed[name] = v
-    if not bounds:
+    if not bounds and not allow_all_fixed:
         raise CaseError(path, key, "no free parameter: give at least one as [lower, upper]")
     return fixed, bounds
 
@@ -332,6 +367,14 @@ def kinematics_from_mapping(path, data, prefix="kinematics") -> np.ndarray:
     return params
 
 
+def pair_kinematics_from_mapping(path, data, n_pairs, prefix="kinematics") -> np.ndarray:
+    if n_pairs == 1:
+        return kinematics_from_mapping(path, data, prefix)
+    if not isinstance(data, dict) or set(data) != set(PAIR_NAMES):
+        raise CaseError(path, prefix, "with a hindwing, give the kinematics as 'forewing:' and 'hindwing:' mappings")
+    return np.concatenate([kinematics_from_mapping(path, data[n], f"{prefix}.{n}") for n in PAIR_NAMES])
+
+
 def options_from_mapping(path, data, prefix="model") -> model.ModelOptions:
     data = dict(data or {}) if isinstance(data, dict) or data is None else data
     if not isinstance(data, dict):
@@ -343,7 +386,11 @@ def options_from_mapping(path, data, prefix="model") -> model.ModelOptions:
 
 
 def parameters_to_case_units(params) -> dict:
-    """The 14 parameters in the units of a case file (degrees, Hz)."""
+    """The 14 (or 2 x 14) parameters in the units of a case file (degrees, Hz)."""
+    params = np.asarray(params)
+    if params.size == 2 * model.N_PARAMETERS:
+        return {name: parameters_to_case_units(params[w * model.N_PARAMETERS:(w + 1) * model.N_PARAMETERS])
+                for w, name in enumerate(PAIR_NAMES)}
     out = {}
     for key, (index, factor, _) in KINEMATICS_KEYS.items():
         value = float(params[index]) / factor
@@ -388,9 +435,9 @@ def load_case(path) -> Case:
     insect_data = data["insect"]
     if not isinstance(insect_data, dict):
         raise CaseError(path, "insect", "must be a mapping with body_mass_mg and wing")
-    unknown = sorted(set(map(str, insect_data)) - {"body_mass_mg", "wing"})
+    unknown = sorted(set(map(str, insect_data)) - {"body_mass_mg", "wing", "hindwing"})
     if unknown:
-        raise CaseError(path, f"insect.{unknown[0]}", "unknown key; allowed keys here: body_mass_mg, wing")
+        raise CaseError(path, f"insect.{unknown[0]}", "unknown key; allowed keys here: body_mass_mg, wing, hindwing")
     if "body_mass_mg" not in insect_data:
         raise CaseError(path, "insect.body_mass_mg", "missing (required)")
     body_mass = _typed(path, "insect.body_mass_mg", insect_data["body_mass_mg"], "float")
@@ -399,24 +446,42 @@ def load_case(path) -> Case:
     if "wing" not in insect_data:
         raise CaseError(path, "insect.wing", "missing (required)")
     wing = wing_from_mapping(path, insect_data["wing"], "insect.wing")
+    hindwing = (wing_from_mapping(path, insect_data["hindwing"], "insect.hindwing")
+                if insect_data.get("hindwing") is not None else None)
+    n_pairs = 1 if hindwing is None else 2
     flight = _section(path, data.get("flight"), "flight", {"speed_m_s": ("float", 0.0, _range(0, 100))})
     optimise = None
     if mode != "evaluate":
         o = _section(path, data["optimise"], "optimise", OPTIMISE_KEYS)
-        fixed, bounds = o.pop("parameters")
+        fixed, bounds = _pair_parameter_bounds(path, "optimise.parameters", o.pop("parameters"), n_pairs)
         optimise = OptimiseSettings(fixed=fixed, bounds=bounds, **o)
-        start = {k: (v if k in fixed else bounds[k][0]) for k, v in {**fixed, **bounds}.items()}
-        params = kinematics_from_mapping(path, data.get("kinematics") or start)
+        params = np.zeros(model.N_PARAMETERS * n_pairs)  # set from the optimum after the search
     else:
-        params = kinematics_from_mapping(path, data["kinematics"])
+        params = pair_kinematics_from_mapping(path, data["kinematics"], n_pairs)
     options = options_from_mapping(path, data.get("model"))
     res = _section(path, data.get("resolution"), "resolution", RESOLUTION_KEYS)
     eng = _section(path, data.get("engine"), "engine", ENGINE_KEYS)
+    sweep = data.get("sweep")
+    sweep_items = ()
+    if sweep is not None:
+        if mode == "evaluate":
+            raise CaseError(path, "sweep", "a sweep needs an optimisation mode (hover, level, accelerating)")
+        if not isinstance(sweep, dict) or len(sweep) != 1 or next(iter(sweep)) not in SWEEP_KEYS:
+            raise CaseError(path, "sweep", "must be a mapping of one key (" + ", ".join(SWEEP_KEYS) +
+                            ") to a list of values")
+        key, values = next(iter(sweep.items()))
+        if not isinstance(values, list) or not values:
+            raise CaseError(path, f"sweep.{key}", "must be a non-empty list of numbers")
+        for v in values:
+            v = _typed(path, f"sweep.{key}", v, "float")
+            if v < 0 or (key == "available_power_W_per_kg" and v <= 0):
+                raise CaseError(path, f"sweep.{key}", f"values must be {'> 0' if key != 'speed_m_s' else '>= 0'}, got {v!r}")
+        sweep_items = tuple((key, float(v)) for v in values)
     shapes = data.get("compare_shapes") or []
     if not isinstance(shapes, list) or any(s not in model.SHAPES[:2] for s in shapes):
         raise CaseError(path, "compare_shapes", "must be a list of shapes from: tear_drop, hawkmoth_real")
-    return Case(name=name, path=str(path), insect=model.Insect(body_mass=body_mass * 1e-6, wing=wing),
+    return Case(name=name, path=str(path), insect=model.Insect(body_mass=body_mass * 1e-6, wing=wing, hindwing=hindwing),
                 flight=model.FlightCondition(speed=flight["speed_m_s"]), parameters=params,
                 options=options, resolution=model.Resolution(**res), engine=EngineSettings(**eng),
                 description=str(data.get("description", "")).strip(), compare_shapes=tuple(shapes), raw=data,
-                mode=mode, optimise=optimise)
+                mode=mode, optimise=optimise, sweep=sweep_items)

@@ -67,8 +67,25 @@ def run_case(argv) -> int:
     return 0
 
 
+def _run_sweep(case, out_dir, args) -> int:
+    from .sweep import main_sweep
+
+    s = main_sweep(case, out_dir, resume=bool(args.resume))
+    print(f"sweep {s['case']} over {s['sweep_key']} = {s['values']}:")
+    for r in s["conditions"]:
+        extra = "".join(f", {k} = {r[k]:.4g}" for k in ("propulsive_efficiency", "specific_excess_force",
+                                                         "hindwing_lead_deg") if k in r)
+        print(f"  {r['label']}: L/W = {r['lift_to_weight']:.3f}, T/W = {r['thrust_to_weight']:.3f}, "
+              f"P/W = {r['power_to_weight_W_per_kg']:.2f} W/kg{extra} ({r['wall_time_s']:.0f} s)")
+    print(f"  wrote {out_dir}/summary.json, sweep.csv, figures/ and one folder per condition")
+    return 0
+
+
 def _run_optimisation(case, out_dir, args) -> int:
     from .optimisation import run_optimisation
+
+    if case.sweep:
+        return _run_sweep(case, out_dir, args)
 
     try:
         s = run_optimisation(case, out_dir, _engine_for(case.engine), resume=bool(args.resume),
@@ -87,7 +104,13 @@ def _run_optimisation(case, out_dir, args) -> int:
     print(f"  optimum on the full grid: L/W = {s['lift_to_weight']:.4f}, T/W = {s['thrust_to_weight']:.4f}, "
           f"P/W = {p['total']:.3f} W/kg (aero {p['aero']:.3f}, inertial {p['inertial']:.3f}); "
           f"{'feasible' if s['feasible_at_full_resolution'] else 'NOT feasible'} on the full grid")
-    print("  kinematics: " + ", ".join(f"{k} = {v:.4g}" for k, v in s["optimum_kinematics"].items()))
+    kin = s["optimum_kinematics"]
+    for name, sub in (kin.items() if "forewing" in kin else [("kinematics", kin)]):
+        print(f"  {name}: " + ", ".join(f"{k} = {v:.4g}" for k, v in sub.items()))
+    for k in ("propulsive_efficiency", "specific_excess_force_vertical", "specific_excess_force_horizontal",
+              "acceleration_g", "hindwing_lead_deg"):
+        if k in s:
+            print(f"  {k} = {s[k]:.4g}")
     print(f"  wrote {out_dir}/summary.json, history.csv, checkpoint.npz, figures/, optimum/")
     return 0
 

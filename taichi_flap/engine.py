@@ -198,11 +198,12 @@ class Engine:
             def pair_t(ch):  # (P, n_t, n_pairs)
                 return np.stack([st[:, :, w * stride + ch] for w in range(n_pairs)], axis=2)
 
-            def hist(ch):  # (1, n_t, n_pairs)
-                return np.stack([h[:, w * stride + ch] for w in range(n_pairs)], axis=1)[None]
+            hs = b.HIST_STRIDE
 
-            tip = np.stack([h[:, w * stride + b.H_TIPX:w * stride + b.H_TIPZ + 1] for w in range(n_pairs)],
-                           axis=1)[None]
+            def hist(ch):  # (1, n_t, n_pairs)
+                return np.stack([h[:, w * hs + ch] for w in range(n_pairs)], axis=1)[None]
+
+            tip = np.stack([h[:, w * hs + b.H_TIPX:w * hs + b.H_TIPZ + 1] for w in range(n_pairs)], axis=1)[None]
             out.update({
                 "time": np.arange(n_t)[None, :] / (f[:, None] * (n_t - 1)),
                 "lift_to_weight_t": pair_t(b.P_LIFT).sum(axis=2),
@@ -217,6 +218,10 @@ class Engine:
                 "axial_induction_75_by_pair": hist(b.H_A),
                 "radial_induction_75_by_pair": hist(b.H_AP),
                 "tip_path_by_pair": tip,
+                # engine only: the kinematic angles phi, theta, eta (rad), (1, n_t, n_pairs)
+                "weaving_angle_by_pair": hist(b.H_PHI),
+                "flapping_angle_by_pair": hist(b.H_THETA),
+                "pitching_angle_by_pair": hist(b.H_ETA),
             })
             for key in ("alpha_75", "w_rel_75", "axial_induction_75", "radial_induction_75"):
                 out[key] = out[key + "_by_pair"][:, :, 0]

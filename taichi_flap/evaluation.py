@@ -27,6 +27,13 @@ def figures_of(result: dict, i: int = 0) -> dict:
         "inertial": float(result["power_inertial_per_kg"][i]),
         "total": float(result["power_total_per_kg"][i]),
     }
+    if "lift_to_weight_by_pair" in result and result["lift_to_weight_by_pair"].shape[1] == 2:
+        out["by_pair"] = {
+            name: {"lift_to_weight": float(result["lift_to_weight_by_pair"][i, w]),
+                   "thrust_to_weight": float(result["thrust_to_weight_by_pair"][i, w]),
+                   "power_aero_W_per_kg": float(result["power_aero_per_kg_by_pair"][i, w]),
+                   "power_inertial_W_per_kg": float(result["power_inertial_per_kg_by_pair"][i, w])}
+            for w, name in enumerate(("forewing", "hindwing"))}
     out["induction"] = {
         "mean_iterations": float(result["induction_mean_iterations"][i]),
         "max_iterations": int(result["induction_max_iterations"][i]),
@@ -37,11 +44,9 @@ def figures_of(result: dict, i: int = 0) -> dict:
     return out
 
 
-def insect_description(insect: model.Insect) -> dict:
-    wing = insect.wing
+def _wing_description(wing: model.Wing) -> dict:
     return {
-        "body_mass_kg": insect.body_mass,
-        "wing": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(wing).items()},
+        **{k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(wing).items()},
         "derived": {
             "wing_area_m2": model.wing_area(wing),
             "aspect_ratio": model.aspect_ratio(wing),
@@ -49,6 +54,13 @@ def insect_description(insect: model.Insect) -> dict:
             "radius_of_gyration_m": model.radius_of_gyration(wing),
         },
     }
+
+
+def insect_description(insect: model.Insect) -> dict:
+    out = {"body_mass_kg": insect.body_mass, "wing": _wing_description(insect.wing)}
+    if insect.hindwing is not None:
+        out["hindwing"] = _wing_description(insect.hindwing)
+    return out
 
 
 def settings_of(case: Case, engine) -> dict:
@@ -90,6 +102,7 @@ def run_evaluation(case: Case, out_dir, engine, figures=True, fig_dir=None) -> d
         "induced_flow": bool(case.options.induced_flow),
         ("without_induced_flow" if case.options.induced_flow else "with_induced_flow"): figures_of(other),
         "kinematics": parameters_to_case_units(case.parameters),
+        **flight_figures(case, primary, on),
         "settings": settings_of(case, engine),
     }
     if case.compare_shapes:
@@ -112,10 +125,44 @@ def run_evaluation(case: Case, out_dir, engine, figures=True, fig_dir=None) -> d
     return summary
 
 
+def flight_figures(case: Case, primary: dict, on: dict) -> dict:
+    """3.5 figures (excess forces, efficiency), mean angle of attack per pair, phase relation."""
+    from .flight import derived_figures
+
+    out = derived_figures(float(primary["lift_to_weight"][0]), float(primary["thrust_to_weight"][0]),
+                          float(primary["power_total_per_kg"][0]), case.flight.speed)
+    names = ("forewing", "hindwing")[:case.n_pairs]
+    alpha = on["alpha_75_by_pair"][0]  # (n_t, n_pairs), with induced flow
+    out["mean_angle_of_attack_75_deg"] = {n: float(np.degrees(np.mean(np.abs(alpha[:, w]))))
+                                          for w, n in enumerate(names)}
+    out["stroke_plane_angle_deg"] = {n: float(np.degrees(case.parameters[w * model.N_PARAMETERS + 1]))
+                                     for w, n in enumerate(names)}
+    if case.n_pairs == 2:
+        lead = np.degrees(case.parameters[model.N_PARAMETERS + 8] - case.parameters[8])
+        out["hindwing_lead_deg"] = float((lead + 180.0) % 360.0 - 180.0)  # Figure 4-16: + leads
+    return out
+
+
 def history_columns(on: dict, off: dict) -> dict:
     t = on["time"][0]
     deg = 180.0 / math.pi
     tip = on["tip_path"][0]
+    cols = _history_core(on, off, t, deg, tip)
+    for w, tag in enumerate(("", "_hind")[:on["lift_to_weight_t_by_pair"].shape[2]]):
+        cols[f"weaving_angle{tag}_deg"] = on["weaving_angle_by_pair"][0, :, w] * deg
+        cols[f"flapping_angle{tag}_deg"] = on["flapping_angle_by_pair"][0, :, w] * deg
+        cols[f"pitching_angle{tag}_deg"] = on["pitching_angle_by_pair"][0, :, w] * deg
+        if tag:
+            cols["lift_to_weight_fore"] = on["lift_to_weight_t_by_pair"][0, :, 0]
+            cols["lift_to_weight_hind"] = on["lift_to_weight_t_by_pair"][0, :, 1]
+            cols["alpha_75_hind_deg"] = on["alpha_75_by_pair"][0, :, 1] * deg
+            cols["axial_induction_75_hind"] = on["axial_induction_75_by_pair"][0, :, 1]
+            for j, axis in enumerate("xyz"):
+                cols[f"tip_hind_{axis}"] = on["tip_path_by_pair"][0, :, 1, j]
+    return cols
+
+
+def _history_core(on, off, t, deg, tip):
     return {
         "time_s": t,
         "cycle_fraction": t / t[-1],

@@ -7,10 +7,17 @@ of 10 % of the available power.
 
 - hover: minimise P/W (W/kg of insect) subject to L/W >= L_min (1 by default) and
   P/W <= available power (90 W/kg: 60 % flight-muscle ratio x 150 W/kg, 3.4.1).
-- level flight at V: the thesis optimises the propulsive efficiency with L/W = 1; the wing-only
-  model has no body drag, so T V / P says nothing useful at T = 0. We minimise P/W subject to
-  L/W >= L_min, T/W >= D/W (the body drag to weight ratio, 0 by default: the wings must at least
-  not pull the insect back) and P/W <= available power. Reported too: eta = T V / P (Eq. 3-47).
+- level flight at V (objective `min_power`, the hawk-moth cases): the thesis optimises the
+  propulsive efficiency with L/W = 1; the wing-only model has no body drag, so T V / P says
+  nothing useful at T = 0. We minimise P/W subject to L/W >= L_min, T/W >= D/W (the body drag to
+  weight ratio, 0 by default: the wings must at least not pull the insect back) and P/W <=
+  available power. Reported too: eta = T V / P (Eq. 3-47).
+- level flight at V, objective `max_efficiency` (the dragonfly cases, 4.2.1): maximise
+  eta = T V / P (Eq. 3-47) subject to L/W >= L_min, T/W >= D/W and P/W <= available power.
+- accelerating flight (objective `max_excess_force`, 3.5, 4.2.2): maximise the attainable specific
+  excess force F_a = sqrt(F_v^2 + F_h^2) (Eqs. 3-48..3-52; F_v = L/W - 1, F_h = T/W) subject to
+  P/W <= available power, F_v >= 0 and F_h >= 0 (the insect accelerates up and forward, as in
+  Figures 4-12, 4-13). F_a is also the acceleration in g.
 """
 from __future__ import annotations
 
@@ -19,35 +26,72 @@ from dataclasses import dataclass
 import numpy as np
 
 
+DEFAULT_OBJECTIVES = {"hover": "min_power", "level": "min_power", "accelerating": "max_excess_force"}
+
+
 @dataclass(frozen=True)
 class FlightMode:
-    name: str  # "hover" or "level"
+    name: str  # "hover", "level" or "accelerating"
     speed: float = 0.0  # m/s
     lift_to_weight_min: float = 1.0
     available_power_W_per_kg: float = 90.0
     body_drag_to_weight: float = 0.0
+    objective: str = "min_power"  # or "max_efficiency", "max_excess_force"
 
     def cost_and_violation(self, figures: dict):
         """Batch of engine figures -> (cost, violation), both shape (P,)."""
         lw = figures["lift_to_weight"]
+        tw = figures["thrust_to_weight"]
         pw = figures["power_total_per_kg"]
-        violation = np.maximum(0.0, self.lift_to_weight_min - lw)
-        violation = violation + np.maximum(0.0, pw - self.available_power_W_per_kg) / self.available_power_W_per_kg
-        if self.name == "level":
-            violation = violation + np.maximum(0.0, self.body_drag_to_weight - figures["thrust_to_weight"])
-        cost = np.where(np.isfinite(pw), pw, np.inf)
+        p_max = self.available_power_W_per_kg
+        violation = np.maximum(0.0, pw - p_max) / p_max
+        if self.objective == "max_excess_force":
+            violation = violation + np.maximum(0.0, 1.0 - lw) + np.maximum(0.0, -tw)
+            cost = -excess_force(lw, tw)  # Eq. 3-52, maximised
+        else:
+            violation = violation + np.maximum(0.0, self.lift_to_weight_min - lw)
+            if self.name == "level":
+                violation = violation + np.maximum(0.0, self.body_drag_to_weight - tw)
+            if self.objective == "max_efficiency":
+                cost = -propulsive_efficiency(tw, pw, self.speed)  # Eq. 3-47, maximised
+            else:
+                cost = pw
+        cost = np.where(np.isfinite(cost), cost, np.inf)
         violation = np.where(np.isfinite(violation), violation, np.inf)
         return cost, violation
 
     def describe(self) -> dict:
-        out = {"mode": self.name, "minimise": "P/W (W/kg)",
-               "subject_to": [f"L/W >= {self.lift_to_weight_min}",
-                              f"P/W <= {self.available_power_W_per_kg} W/kg"]}
-        if self.name == "level":
-            out["subject_to"].append(f"T/W >= {self.body_drag_to_weight} (body drag to weight)")
+        goal = {"min_power": "minimise P/W (W/kg)", "max_efficiency": "maximise eta = T V / P (Eq. 3-47)",
+                "max_excess_force": "maximise F_a = sqrt(F_v^2 + F_h^2) (Eq. 3-52)"}[self.objective]
+        out = {"mode": self.name, "objective": self.objective, "goal": goal,
+               "subject_to": [f"P/W <= {self.available_power_W_per_kg} W/kg"]}
+        if self.objective == "max_excess_force":
+            out["subject_to"] += ["F_v = L/W - 1 >= 0", "F_h = T/W >= 0"]
+        else:
+            out["subject_to"].append(f"L/W >= {self.lift_to_weight_min}")
+            if self.name == "level":
+                out["subject_to"].append(f"T/W >= {self.body_drag_to_weight} (body drag to weight)")
         return out
+
+
+def excess_force(lift_to_weight, thrust_to_weight):
+    """Eqs. 3-48..3-52: F_v = L/W - 1, F_h = T/W, F_a = sqrt(F_v^2 + F_h^2) (= acceleration in g)."""
+    return np.hypot(np.asarray(lift_to_weight) - 1.0, np.asarray(thrust_to_weight))
+
+
+def derived_figures(lift_to_weight, thrust_to_weight, power_per_kg, speed) -> dict:
+    """The figures of 3.5 for one evaluated parameter set."""
+    out = {"specific_excess_force_vertical": float(lift_to_weight - 1.0),
+           "specific_excess_force_horizontal": float(thrust_to_weight),
+           "specific_excess_force": float(excess_force(lift_to_weight, thrust_to_weight)),
+           "acceleration_g": float(excess_force(lift_to_weight, thrust_to_weight))}
+    if speed > 0:
+        out["propulsive_efficiency"] = float(propulsive_efficiency(thrust_to_weight, power_per_kg, speed))
+    return out
 
 
 def propulsive_efficiency(thrust_to_weight, power_per_kg, speed, gravity=9.81):
     """Eq. 3-47: eta = T V / P, with T/W and P/m given: eta = (T/W) g V / (P/m)."""
-    return np.asarray(thrust_to_weight) * gravity * speed / np.asarray(power_per_kg)
+    power = np.asarray(power_per_kg, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(power > 0, np.asarray(thrust_to_weight) * gravity * speed / power, 0.0)

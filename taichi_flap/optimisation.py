@@ -7,7 +7,9 @@ evaluated on the full grid, as an evaluation run folder).
 
 Multi-fidelity: the swarm searches on `optimise.search_resolution` (default: the case's
 resolution) and the optimum is re-evaluated on the case's resolution (100 x 1000 by default);
-both sets of figures are reported.
+both sets of figures are reported. On a coarser search grid the lift constraint carries a margin
+(`search_margin`, 0.5 %, the grid error allowed by the convergence test), so that the optimum stays
+feasible on the full grid.
 """
 from __future__ import annotations
 
@@ -22,9 +24,9 @@ import time
 import numpy as np
 
 from . import __version__, model, pso
-from .case import KINEMATICS_KEYS, Case, parameters_to_case_units
+from .case import KINEMATICS_KEYS, PAIR_NAMES, Case, parameters_to_case_units
 from .evaluation import figures_of, run_evaluation, settings_of
-from .flight import FlightMode, propulsive_efficiency
+from .flight import DEFAULT_OBJECTIVES, FlightMode
 from .results import read_csv, write_csv, write_json
 
 HISTORY_COLUMNS = ("iteration", "evaluations", "wall_time_s", "best_cost", "best_violation", "best_feasible",
@@ -32,31 +34,56 @@ HISTORY_COLUMNS = ("iteration", "evaluations", "wall_time_s", "best_cost", "best
                    "feasible_fraction")
 
 
-class ParameterSpace:
-    """Free parameters (the PSO's dimensions, in case units) <-> the full 14-vector in SI."""
+def _split_key(key):
+    """'hindwing.weaving_amplitude_deg' -> (1, 'weaving_amplitude_deg'); plain keys are pair 0."""
+    if "." in key:
+        pair, name = key.split(".", 1)
+        return PAIR_NAMES.index(pair), name
+    return 0, key
 
-    def __init__(self, settings):
+
+class ParameterSpace:
+    """Free parameters (the PSO's dimensions, in case units) <-> the full parameter vector in SI
+    (14 numbers per wing pair)."""
+
+    def __init__(self, settings, n_pairs=1):
         self.settings = settings
-        self.free = [k for k in KINEMATICS_KEYS if k in settings.bounds]
+        keys = [k if n_pairs == 1 else f"{PAIR_NAMES[w]}.{k}" for w in range(n_pairs) for k in KINEMATICS_KEYS]
+        # two pairs flapping at one frequency: the hindwing's f follows the forewing's
+        self.tie_frequency = n_pairs == 2 and settings.same_frequency
+        if self.tie_frequency:
+            keys.remove("hindwing.frequency_hz")
+        self.free = [k for k in keys if k in settings.bounds]
         lower = np.array([settings.bounds[k][0] for k in self.free], float)
         upper = np.array([settings.bounds[k][1] for k in self.free], float)
         integers = {}
-        if "flapping_multiplier_N" in self.free:
-            lo, hi = settings.bounds["flapping_multiplier_N"]
-            integers[self.free.index("flapping_multiplier_N")] = tuple(range(int(lo), int(hi) + 1))
+        for j, key in enumerate(self.free):
+            if key.endswith("flapping_multiplier_N"):
+                lo, hi = settings.bounds[key]
+                integers[j] = tuple(range(int(lo), int(hi) + 1))
         self.problem = pso.Problem(lower=lower, upper=upper, integers=integers, names=tuple(self.free))
-        base = np.zeros(model.N_PARAMETERS)
+        base = np.zeros(model.N_PARAMETERS * n_pairs)
         for key, value in settings.fixed.items():
-            index, factor, _ = KINEMATICS_KEYS[key]
-            base[index] = value * factor
+            if self.tie_frequency and key == "hindwing.frequency_hz":
+                continue
+            w, name = _split_key(key)
+            index, factor, _ = KINEMATICS_KEYS[name]
+            base[w * model.N_PARAMETERS + index] = value * factor
         self._base = base
-        self._index = np.array([KINEMATICS_KEYS[k][0] for k in self.free])
-        self._factor = np.array([KINEMATICS_KEYS[k][1] for k in self.free])
+        idx, fac = [], []
+        for key in self.free:
+            w, name = _split_key(key)
+            idx.append(w * model.N_PARAMETERS + KINEMATICS_KEYS[name][0])
+            fac.append(KINEMATICS_KEYS[name][1])
+        self._index = np.array(idx)
+        self._factor = np.array(fac)
 
     def to_si(self, X) -> np.ndarray:
         X = np.atleast_2d(X)
         out = np.repeat(self._base[None, :], X.shape[0], axis=0)
         out[:, self._index] = X * self._factor
+        if self.tie_frequency:
+            out[:, model.N_PARAMETERS] = out[:, 0]
         return out
 
 
@@ -70,13 +97,15 @@ def _fingerprint(case: Case) -> str:
 def flight_mode_of(case: Case) -> FlightMode:
     o = case.optimise
     return FlightMode(name=case.mode, speed=case.flight.speed, lift_to_weight_min=o.lift_to_weight_min,
-                      available_power_W_per_kg=o.available_power_W_per_kg, body_drag_to_weight=o.body_drag_to_weight)
+                      available_power_W_per_kg=o.available_power_W_per_kg, body_drag_to_weight=o.body_drag_to_weight,
+                      objective=o.objective or DEFAULT_OBJECTIVES[case.mode])
 
 
 class Progress:
     """One status line per iteration on a terminal (overwritten), every few iterations otherwise."""
 
-    def __init__(self, total_iterations, stream=None, every=None):
+    def __init__(self, total_iterations, stream=None, every=None, objective="min_power"):
+        self.objective = objective
         self.stream = stream or sys.stdout
         self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
         self.total = total_iterations
@@ -95,7 +124,12 @@ class Progress:
         rate = (row["evaluations"] - self.evals0) / elapsed if elapsed > 0 and done > 0 else float("nan")
         left = (self.total - it) * elapsed / done if done > 0 else float("nan")
         eta = "-" if not math.isfinite(left) else (f"{left / 60:.1f} min" if left > 90 else f"{left:.0f} s")
-        line = (f"iteration {it:4d}/{self.total}  best P/W {row['best_power_to_weight_W_per_kg']:8.3f} W/kg  "
+        goal = ""
+        if self.objective == "max_efficiency":
+            goal = f"best eta {-row['best_cost']:.4f}  "
+        elif self.objective == "max_excess_force":
+            goal = f"best F_a {-row['best_cost']:.3f}  "
+        line = (f"iteration {it:4d}/{self.total}  {goal}P/W {row['best_power_to_weight_W_per_kg']:8.3f} W/kg  "
                 f"L/W {row['best_lift_to_weight']:.3f}  {'feasible' if row['best_feasible'] else 'INFEASIBLE'}  "
                 f"swarm feasible {100 * row['feasible_fraction']:5.1f} %  {rate:7.0f} eval/s  time left <= {eta}")
         if self.tty:
@@ -115,9 +149,12 @@ def run_optimisation(case: Case, out_dir, engine, resume=False, stream=None, fig
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     o = case.optimise
-    space = ParameterSpace(o)
+    space = ParameterSpace(o, case.n_pairs)
     mode = flight_mode_of(case)
     search_res = o.search_resolution or case.resolution
+    search_mode = mode
+    if search_res != case.resolution:  # the coarse grid is within ~0.5 %: keep that margin on L/W
+        search_mode = replace(mode, lift_to_weight_min=mode.lift_to_weight_min * (1.0 + o.search_margin))
     checkpoint = out_dir / "checkpoint.npz"
     run_file = out_dir / "run.json"
     fingerprint = _fingerprint(case)
@@ -142,13 +179,13 @@ def run_optimisation(case: Case, out_dir, engine, resume=False, stream=None, fig
 
     def objective(X):
         res = engine.evaluate(space.to_si(X), case.insect, case.flight, case.options, search_res)
-        cost, violation = mode.cost_and_violation(res)
+        cost, violation = search_mode.cost_and_violation(res)
         for j in range(X.shape[0]):
             cache[X[j].tobytes()] = (float(res["lift_to_weight"][j]), float(res["thrust_to_weight"][j]),
                                      float(res["power_total_per_kg"][j]))
         return cost, violation
 
-    progress = Progress(o.max_iterations, stream)
+    progress = Progress(o.max_iterations, stream, objective=mode.objective)
 
     def callback(info: pso.IterationInfo):
         key = info.best_position.tobytes()
@@ -183,6 +220,7 @@ def run_optimisation(case: Case, out_dir, engine, resume=False, stream=None, fig
         "case": case.name, "case_file": case.path, "description": case.description,
         "flight_mode": mode.describe(), "speed_m_s": case.flight.speed,
         "constraints": {"lift_to_weight_min": o.lift_to_weight_min,
+                        "lift_to_weight_min_on_search_grid": search_mode.lift_to_weight_min,
                         "available_power_W_per_kg": o.available_power_W_per_kg,
                         "body_drag_to_weight": o.body_drag_to_weight},
         "stop_reason": result.stop_reason, "iterations": result.iterations, "evaluations": result.evaluations,
@@ -204,8 +242,11 @@ def run_optimisation(case: Case, out_dir, engine, resume=False, stream=None, fig
     opt_summary = run_evaluation(optimum, out_dir / "optimum", engine, figures=figures,
                                  fig_dir=out_dir / "figures" if figures else None)
     for key in ("lift_to_weight", "thrust_to_weight", "power_to_weight_W_per_kg", "mean_lift_coefficient",
-                "mean_drag_coefficient", "induction", "induced_flow"):
-        summary[key] = opt_summary[key]
+                "mean_drag_coefficient", "induction", "induced_flow", "by_pair", "propulsive_efficiency",
+                "specific_excess_force_vertical", "specific_excess_force_horizontal", "specific_excess_force",
+                "acceleration_g", "hindwing_lead_deg", "mean_angle_of_attack_75_deg", "stroke_plane_angle_deg"):
+        if key in opt_summary:
+            summary[key] = opt_summary[key]
     other = "without_induced_flow" if case.options.induced_flow else "with_induced_flow"
     summary[other] = opt_summary[other]
     full_cost, full_violation = mode.cost_and_violation(
@@ -214,9 +255,6 @@ def run_optimisation(case: Case, out_dir, engine, resume=False, stream=None, fig
          "power_total_per_kg": np.array([summary["power_to_weight_W_per_kg"]["total"]])})
     summary["feasible_at_full_resolution"] = bool(full_violation[0] == 0)
     summary["violation_at_full_resolution"] = float(full_violation[0])
-    if case.flight.speed > 0:
-        summary["propulsive_efficiency"] = float(propulsive_efficiency(
-            summary["thrust_to_weight"], summary["power_to_weight_W_per_kg"]["total"], case.flight.speed))
     write_json(out_dir / "summary.json", summary)
     if figures:
         from .plots import convergence_figure

@@ -94,8 +94,12 @@ def evaluation_figures(run_dir, pdf=False, fig_dir=None) -> list:
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(8.0, 4.0))
     half = len(x) // 2
-    a1.plot(h["tip_y"][:half], h["tip_z"][:half], color="C0", label="first half-cycle")
-    a1.plot(h["tip_y"][half:], h["tip_z"][half:], color="C3", label="second half-cycle")
+    tandem = "tip_hind_y" in h
+    a1.plot(h["tip_y"][:half], h["tip_z"][:half], color="C0", label="first half-cycle" + (" (fore)" if tandem else ""))
+    a1.plot(h["tip_y"][half:], h["tip_z"][half:], color="C3", label="second half-cycle" + (" (fore)" if tandem else ""))
+    if tandem:
+        a1.plot(h["tip_hind_y"], h["tip_hind_z"], color="C2", ls="--", label="hindwing")
+        a2.plot(h["tip_hind_x"], h["tip_hind_y"], color="C2", ls="--", label="hindwing")
     a1.plot([0], [0], "ko", ms=3)
     a1.set(xlabel=f"y/R (-), flight towards {s['settings']['model']['flight_direction']}", ylabel="z/R (-)", title="side view", aspect="equal")
     a1.legend(fontsize=8)
@@ -104,6 +108,19 @@ def evaluation_figures(run_dir, pdf=False, fig_dir=None) -> list:
     a2.set(xlabel="x/R (-)", ylabel="y/R (-)", title="top view", aspect="equal")
     fig.suptitle(f"{name}: wing-tip path relative to the wing base")
     out.append(_save(fig, fig_dir / "tip_path.png", pdf))
+
+    if "weaving_angle_deg" in h:
+        fig, ax = plt.subplots()
+        ax.plot(x, h["weaving_angle_deg"], color="C0", label="weaving φ" + (", forewing" if tandem else ""))
+        ax.plot(x, h["pitching_angle_deg"], color="C1", label="pitching η" + (", forewing" if tandem else ""))
+        ax.plot(x, h["flapping_angle_deg"], color="C2", label="flapping θ" + (", forewing" if tandem else ""))
+        if tandem:
+            ax.plot(x, h["weaving_angle_hind_deg"], color="C0", ls="--", label="weaving φ, hindwing")
+            ax.plot(x, h["pitching_angle_hind_deg"], color="C1", ls="--", label="pitching η, hindwing")
+            ax.plot(x, h["flapping_angle_hind_deg"], color="C2", ls="--", label="flapping θ, hindwing")
+        ax.set(xlabel="t/T (-)", ylabel="angle (deg)", title=f"{name}: wing kinematics")
+        ax.legend(fontsize=8, ncol=2)
+        out.append(_save(fig, fig_dir / "angles.png", pdf))
     return out
 
 
@@ -127,3 +144,47 @@ def convergence_figure(run_dir, pdf=False) -> Path:
     a2.set(xlabel="iteration (-)", ylabel="L/W, fraction (-)")
     a2.legend(fontsize=8)
     return _save(fig, run_dir / "figures" / "convergence.png", pdf)
+
+
+SWEEP_PANELS = {  # key in sweep.csv -> axis label; drawn when present (Figures 4-9..4-13)
+    "propulsive_efficiency": "η = TV/P (-)",
+    "power_to_weight_W_per_kg": "P/W (W/kg)",
+    "thrust_to_weight": "T/W (-)",
+    "specific_excess_force_vertical": "F̄_v (-)",
+    "specific_excess_force_horizontal": "F̄_h (-)",
+    "acceleration_g": "acceleration (g)",
+    "hindwing_lead_deg": "hindwing lead (deg)",
+}
+
+
+def sweep_figures(run_dir, pdf=False) -> list:
+    """One panel per figure of merit against the swept condition, plus the kinematics."""
+    plt = _plt()
+    run_dir = Path(run_dir)
+    s = read_json(run_dir / "summary.json")
+    h = read_csv(run_dir / "sweep.csv")
+    key = s["sweep_key"]
+    x = h[key]
+    xlabel = {"speed_m_s": "V (m/s)", "available_power_W_per_kg": "available P/W (W/kg)"}[key]
+    panels = [k for k in SWEEP_PANELS if k in h]
+    fig, axes = plt.subplots(len(panels), 1, figsize=(6.4, 2.2 * len(panels)), sharex=True, squeeze=False)
+    for ax, k in zip(axes[:, 0], panels):
+        ax.plot(x, h[k], "o-", color="C0")
+        ax.set(ylabel=SWEEP_PANELS[k])
+    axes[0, 0].set_title(f"{s['case']}: optimum at each condition")
+    axes[-1, 0].set_xlabel(xlabel)
+    out = [_save(fig, run_dir / "figures" / "sweep.png", pdf)]
+    kin = [(c, lab) for c, lab in (("frequency_hz", "f (Hz)"), ("weaving_amplitude_deg", "φm (deg)"),
+                                    ("stroke_plane_angle_deg", "β (deg)"), ("pitching_amplitude_deg", "ηm (deg)"))]
+    fig, axes = plt.subplots(len(kin), 1, figsize=(6.4, 2.0 * len(kin)), sharex=True, squeeze=False)
+    for ax, (c, lab) in zip(axes[:, 0], kin):
+        for tag, style in (("", "-"), ("_forewing", "-"), ("_hindwing", "--")):
+            if c + tag in h:
+                ax.plot(x, h[c + tag], "o" + style, label=tag.strip("_") or None)
+        ax.set(ylabel=lab)
+        if any(c + t in h for t in ("_forewing", "_hindwing")):
+            ax.legend(fontsize=8)
+    axes[0, 0].set_title(f"{s['case']}: optimal kinematics")
+    axes[-1, 0].set_xlabel(xlabel)
+    out.append(_save(fig, run_dir / "figures" / "sweep_kinematics.png", pdf))
+    return out

@@ -1,0 +1,85 @@
+name: dragonfly_accel
+description: >
+  Dragonfly accelerating flight at an available power of 60 W/kg (thesis 4.2.2, Figures 4-15..4-17):
+  maximise the attainable specific excess force F_a (Eq. 3-52) subject to P/W <= 60 W/kg, F_v >= 0
+  and F_h >= 0, starting from V = 0. Fore- and hindwing have 14 kinematic parameters each
+  (Table 3-8), one common frequency (27 free parameters).
+  The search uses a reduced protocol so that it finishes in minutes on 2 cores (docs/MODEL.md,
+  "Dragonfly search budget"): 54 particles (2 per free parameter) instead of 270, at most 150
+  iterations instead of 1000, on a 20 x 200 grid instead of 100 x 1000; the optimum is re-evaluated
+  on 100 x 1000. The thesis protocol stays available by changing these settings.
+mode: accelerating
+insect:                       # Table 5-2; coefficients Table 3-4
+  body_mass_mg: 121.9
+  wing:                    # forewing
+    span_mm: 27.85
+    mean_chord_mm: 5.88
+    mass_mg: 1.219             # 1 % of the body mass (Table 5-2)
+    thickness_mm: 0.1          # not given in the thesis (docs/MODEL.md section 2)
+    shape: tear_drop           # Eq. 3-1 (the real-wing polynomials of Table 3-3: not yet implemented)
+    drag_coefficient_0: 0.12
+    drag_coefficient_90: 2.71
+    rotational_coefficient: 3.141592653589793
+    viscous_torque_mu1: 0.2
+    viscous_torque_mu2: 0.2
+  hindwing:                    # hindwing, in the forewing's slipstream
+    span_mm: 26.9
+    mean_chord_mm: 7.68
+    mass_mg: 1.219             # 1 % of the body mass (Table 5-2)
+    thickness_mm: 0.1          # not given in the thesis (docs/MODEL.md section 2)
+    shape: tear_drop           # Eq. 3-1 (the real-wing polynomials of Table 3-3: not yet implemented)
+    drag_coefficient_0: 0.14
+    drag_coefficient_90: 2.85
+    rotational_coefficient: 3.141592653589793
+    viscous_torque_mu1: 0.2
+    viscous_torque_mu2: 0.2
+flight:
+  speed_m_s: 0.0
+optimise:
+  parameters:                  # Table 3-8: [lower, upper] is free
+    forewing:
+      frequency_hz: [30.0, 45.0]
+      stroke_plane_angle_deg: [5.0, 30.0]
+      weaving_amplitude_deg: [30.0, 60.0]
+      flapping_amplitude_deg: [1.0, 20.0]
+      pitching_amplitude_deg: [1.0, 90.0]
+      weaving_offset_deg: [-30.0, 30.0]
+      flapping_offset_deg: [5.0, 30.0]
+      pitching_offset_deg: [-90.0, 90.0]
+      weaving_phase_deg: [-180.0, 180.0]
+      flapping_phase_deg: [-180.0, 180.0]
+      pitching_phase_deg: [-180.0, 180.0]
+      weaving_shape_K: [0.01, 0.95]     # Table 3-8 allows 1.00; capped as for the hawk moth
+      flapping_multiplier_N: [1, 2]
+      pitching_shape_C_eta: [0.01, 5.0]
+    hindwing:
+      frequency_hz: [30.0, 45.0]
+      stroke_plane_angle_deg: [5.0, 30.0]
+      weaving_amplitude_deg: [30.0, 60.0]
+      flapping_amplitude_deg: [1.0, 20.0]
+      pitching_amplitude_deg: [1.0, 90.0]
+      weaving_offset_deg: [-30.0, 30.0]
+      flapping_offset_deg: [-30.0, -5.0]
+      pitching_offset_deg: [-90.0, 90.0]
+      weaving_phase_deg: [-180.0, 180.0]
+      flapping_phase_deg: [-180.0, 180.0]
+      pitching_phase_deg: [-180.0, 180.0]
+      weaving_shape_K: [0.01, 0.95]     # Table 3-8 allows 1.00; capped as for the hawk moth
+      flapping_multiplier_N: [1, 2]
+      pitching_shape_C_eta: [0.01, 5.0]
+  same_frequency: true         # one flapping frequency for both pairs (the hindwing's f follows)
+  objective: max_excess_force
+  available_power_W_per_kg: 60.0
+  lift_to_weight_min: 1.0
+  seed: 1
+  particles: 54               # thesis protocol: 10 per free parameter (270)
+  max_iterations: 150             # thesis protocol: 1000 or 1e-4
+  tolerance: 1.0e-4
+  window: 30
+  checkpoint_every: 5
+  search_resolution:           # thesis protocol: 100 x 1000
+    span_elements: 20
+    time_steps: 200
+resolution:                    # the optimum is re-evaluated on the thesis grid
+  span_elements: 100
+  time_steps: 1000

@@ -1,0 +1,156 @@
+"""Sweeps: a case that lists several flight conditions (`sweep: {speed_m_s: [...]}` or
+`sweep: {available_power_W_per_kg: [...]}`) becomes one optimisation per condition, each in its
+own sub-folder, collected in a top-level summary.json, sweep.csv and figures.
+
+Conditions are independent jobs run through a small executor interface, so that another engine
+(a cluster, say) can take them without touching the physics or the optimiser:
+- `InProcessExecutor` (default): one after the other in this process, sharing one Engine;
+- `LocalProcessExecutor`: local worker processes, each with its own Taichi runtime (one thread
+  each, so that two workers use the two cores).
+An interrupted sweep resumes with `--resume DIR`: finished conditions are skipped and an
+interrupted one continues from its checkpoint.
+"""
+from __future__ import annotations
+
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, replace
+import multiprocessing
+from pathlib import Path
+import sys
+
+import numpy as np
+
+from . import __version__
+from .results import read_json, write_csv, write_json
+
+SWEEP_LABELS = {"speed_m_s": "V", "available_power_W_per_kg": "P"}
+
+
+@dataclass(frozen=True)
+class ConditionJob:
+    """One flight condition of a sweep: everything a worker needs, and picklable."""
+
+    case_path: str
+    key: str
+    value: float
+    out_dir: str
+    resume: bool = False
+
+    @property
+    def label(self) -> str:
+        return f"{SWEEP_LABELS[self.key]}_{self.value:g}"
+
+
+def condition_case(case, key, value):
+    """The case with one sweep value applied (and the sweep itself removed)."""
+    from .model import FlightCondition
+
+    if key == "speed_m_s":
+        case = replace(case, flight=FlightCondition(speed=value, air_density=case.flight.air_density))
+    else:
+        case = replace(case, optimise=replace(case.optimise, available_power_W_per_kg=value))
+    return replace(case, sweep=(), name=f"{case.name}_{SWEEP_LABELS[key]}_{value:g}")
+
+
+def _finished(out_dir: Path) -> bool:
+    f = out_dir / "summary.json"
+    if not f.is_file():
+        return False
+    s = read_json(f)
+    return s.get("kind") == "optimisation" and s.get("stop_reason") != "interrupted"
+
+
+def run_condition(job: ConditionJob, engine=None, threads=None) -> dict:
+    """Optimise one condition (skipping it when its folder already holds a finished result)."""
+    from .case import load_case
+    from .engine import Engine
+    from .optimisation import run_optimisation
+
+    out_dir = Path(job.out_dir)
+    if _finished(out_dir):
+        return read_json(out_dir / "summary.json")
+    case = condition_case(load_case(job.case_path), job.key, job.value)
+    if engine is None:
+        engine = Engine(arch=case.engine.arch, precision=case.engine.precision, threads=threads)
+    resume = (out_dir / "checkpoint.npz").is_file()
+    print(f"--- condition {job.label}" + (" (resuming)" if resume else ""), flush=True)
+    return run_optimisation(case, out_dir, engine, resume=resume)
+
+
+class InProcessExecutor:
+    def __init__(self, engine):
+        self.engine = engine
+
+    def run(self, jobs):
+        return [run_condition(job, self.engine) for job in jobs]
+
+
+def _worker(job):
+    return run_condition(job, threads=1)
+
+
+class LocalProcessExecutor:
+    def __init__(self, workers=2):
+        self.workers = workers
+
+    def run(self, jobs):
+        ctx = multiprocessing.get_context("spawn")  # a fresh Taichi runtime per worker
+        with ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx) as pool:
+            return list(pool.map(_worker, jobs))
+
+
+def run_sweep(case, out_dir, engine=None, resume=False, executor=None, figures=True) -> dict:
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    jobs = [ConditionJob(case.path, key, value, str(out_dir / f"{SWEEP_LABELS[key]}_{value:g}"), resume)
+            for key, value in case.sweep]
+    if executor is None:
+        executor = (LocalProcessExecutor(case.optimise.workers) if case.optimise.executor == "processes"
+                    else InProcessExecutor(engine))
+    results = executor.run(jobs)
+    rows = [condition_row(job, s) for job, s in zip(jobs, results)]
+    key = case.sweep[0][0]
+    summary = {"package": "taichi_flap", "version": __version__, "kind": "sweep", "case": case.name,
+               "case_file": case.path, "sweep_key": key, "values": [v for _, v in case.sweep],
+               "conditions": rows}
+    write_json(out_dir / "summary.json", summary)
+    write_csv(out_dir / "sweep.csv", {k: np.array([r[k] for r in rows], dtype=float)
+                                      for k in rows[0] if isinstance(rows[0][k], (int, float))})
+    if figures:
+        from .plots import sweep_figures
+
+        sweep_figures(out_dir)
+    return summary
+
+
+def condition_row(job, s) -> dict:
+    """The key figures of one condition's optimum (full grid)."""
+    p = s["power_to_weight_W_per_kg"]
+    row = {"label": job.label, job.key: job.value, "lift_to_weight": s["lift_to_weight"],
+           "thrust_to_weight": s["thrust_to_weight"], "power_to_weight_W_per_kg": p["total"],
+           "power_aero_W_per_kg": p["aero"], "power_inertial_W_per_kg": p["inertial"],
+           "feasible": float(s["feasible_at_full_resolution"]), "evaluations": s["evaluations"],
+           "wall_time_s": s["wall_time_s"]}
+    for k in ("propulsive_efficiency", "specific_excess_force_vertical", "specific_excess_force_horizontal",
+              "specific_excess_force", "acceleration_g", "hindwing_lead_deg"):
+        if k in s:
+            row[k] = s[k]
+    kin = s["optimum_kinematics"]
+    for name, sub in (kin.items() if "forewing" in kin else [("", kin)]):
+        tag = f"_{name}" if name else ""
+        row[f"frequency_hz{tag}"] = sub["frequency_hz"]
+        row[f"weaving_amplitude_deg{tag}"] = sub["weaving_amplitude_deg"]
+        row[f"pitching_amplitude_deg{tag}"] = sub["pitching_amplitude_deg"]
+        row[f"stroke_plane_angle_deg{tag}"] = sub["stroke_plane_angle_deg"]
+    for name, a in s.get("mean_angle_of_attack_75_deg", {}).items():
+        row[f"mean_angle_of_attack_75_deg_{name}"] = a
+    return row
+
+
+def main_sweep(case, out_dir, resume, stream=sys.stdout):
+    from .engine import Engine
+
+    engine = None
+    if case.optimise.executor == "in_process":
+        engine = Engine(arch=case.engine.arch, precision=case.engine.precision, threads=case.engine.threads)
+    return run_sweep(case, out_dir, engine, resume=resume)
