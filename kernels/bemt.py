@@ -31,10 +31,10 @@ PAIR_STRIDE = 7
 # ... then the induction counters of all pairs together
 S_ITER, S_MAXIT, S_NOTCONV, S_LIMITED, S_DEGEN, S_SWEEPS = range(14, 20)
 N_STEP = 20
-# history channels of particle 0: 10 per pair (HIST_STRIDE)
-H_ALPHA, H_WREL, H_A, H_AP, H_TIPX, H_TIPY, H_TIPZ, H_PHI, H_THETA, H_ETA = range(10)
-HIST_STRIDE = 10
-N_HIST = 20
+# history channels of particle 0: 11 per pair (HIST_STRIDE)
+H_ALPHA, H_WREL, H_A, H_AP, H_TIPX, H_TIPY, H_TIPZ, H_PHI, H_THETA, H_ETA, H_PSI = range(11)
+HIST_STRIDE = 11
+N_HIST = 22
 
 PI = 3.141592653589793
 
@@ -398,7 +398,7 @@ def element_loads(rk, c, m_el, r_hat, vz_factor, q_de, q_dde, q_vf, eta, deta, d
         Fi_z = -m_el * u_f * deta
         F_iner = ti.Vector([0.0, c_eta * Fi_y + s_eta * Fi_z, -s_eta * Fi_y + c_eta * Fi_z]) * dr
     alpha = angle_of_attack(u, v, eta, w_y, w_z, alpha_mode)
-    return F_aero, F_iner, torque, a, ap, it, conv, lim, deg, sw, speed, alpha
+    return F_aero, F_iner, torque, a, ap, it, conv, lim, deg, sw, speed, alpha, ti.atan2(w_z, ti.abs(w_y))
 
 
 @ti.func
@@ -475,7 +475,7 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
         n_iter, max_iter, n_notconv, n_limited, n_degen, n_sweeps = 0, 0, 0, 0, 0, 0
         for k in range(n_span):
             rk = r[0, k]
-            Fa, Fi, tq, a, ap, it, conv, lim, deg, sw, speed, alpha = element_loads(
+            Fa, Fi, tq, a, ap, it, conv, lim, deg, sw, speed, alpha, psi = element_loads(
                 rk, chord[0, k], mass_per_span[0, k], rk / wc0[W_SPAN], 1.0, qd0, qdd0, qv0, eta0, deta0,
                 ddeta0, prm0[0], wc0, g, induced, with_tip_loss, alpha_mode, inertia_mode, max_iterations)
             F_aero0 += Fa
@@ -494,12 +494,13 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
                 history[i, H_WREL] = speed
                 history[i, H_A] = a
                 history[i, H_AP] = ap
+                history[i, H_PSI] = psi
             if n_pairs == 2:
                 vz_factor = 1.0
                 if opts[O_COUPLING] == 1:
                     vz_factor = 1.0 + a  # forewing's axial induction at the same r/R (Eq. 3-44)
                 rk1 = r[1, k]
-                Fa, Fi, tq, a, ap, it, conv, lim, deg, sw, speed, alpha = element_loads(
+                Fa, Fi, tq, a, ap, it, conv, lim, deg, sw, speed, alpha, psi = element_loads(
                     rk1, chord[1, k], mass_per_span[1, k], rk1 / wc1[W_SPAN], vz_factor, qd1, qdd1, qv1, eta1,
                     deta1, ddeta1, prm1[0], wc1, g, induced, with_tip_loss, alpha_mode, inertia_mode,
                     max_iterations)
@@ -519,6 +520,7 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
                     history[i, HIST_STRIDE + H_WREL] = speed
                     history[i, HIST_STRIDE + H_A] = a
                     history[i, HIST_STRIDE + H_AP] = ap
+                    history[i, HIST_STRIDE + H_PSI] = psi
         # --- per pair: back to the stroke plane and earth; moments and power
         lift, thrust, pa, pi_, fz, fy, uref, e_hat, angles = pair_step_results(
             prm0, i, n_time, frame, psign, derivatives, pairing, F_aero0, G_aero0, F_iner0, G_iner0, torque0,

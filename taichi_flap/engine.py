@@ -222,6 +222,8 @@ class Engine:
                 "weaving_angle_by_pair": hist(b.H_PHI),
                 "flapping_angle_by_pair": hist(b.H_THETA),
                 "pitching_angle_by_pair": hist(b.H_ETA),
+                # engine only: inflow angle psi = atan2(w_z, |w_y|) at the 75 % element (Eq. 3-29, 3-44)
+                "inflow_angle_75_by_pair": hist(b.H_PSI),
             })
             for key in ("alpha_75", "w_rel_75", "axial_induction_75", "radial_induction_75"):
                 out[key] = out[key + "_by_pair"][:, :, 0]

@@ -1,0 +1,118 @@
+"""Optimisation runs end to end on tiny grids: run folders, determinism, resume, sweeps."""
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from taichi_flap.case import load_case
+from taichi_flap.cli import main
+from taichi_flap.optimisation import run_optimisation
+from taichi_flap.results import read_csv
+from conftest import CASES
+
+
+def tiny(tmp_path, name, iterations=6, particles=16, **extra):
+    data = yaml.safe_load((CASES / name).read_text())
+    data["optimise"].update(max_iterations=iterations, particles=particles, checkpoint_every=2,
+                            search_resolution={"span_elements": 8, "time_steps": 48})
+    data["resolution"] = {"span_elements": 12, "time_steps": 80}
+    data.update(extra)
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_hover_optimisation_writes_every_file(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main([str(tiny(tmp_path, "hawkmoth_hover_opt.yaml")), "--out", str(out)]) == 0
+    assert "iteration" in capsys.readouterr().out  # the progress display
+    s = json.loads((out / "summary.json").read_text())
+    assert s["kind"] == "optimisation" and s["iterations"] == 6 and s["evaluations"] == 16 * 7
+    assert set(s["optimum_kinematics"]) >= {"frequency_hz", "weaving_shape_K", "flapping_multiplier_N"}
+    assert s["optimum_kinematics"]["frequency_hz"] == 26.3 and s["optimum_kinematics"]["weaving_phase_deg"] == 90
+    assert s["optimum_kinematics"]["flapping_multiplier_N"] in (1, 2)
+    for key in ("lift_to_weight", "power_to_weight_W_per_kg", "seed", "wall_time_s", "settings",
+                "feasible_at_full_resolution", "without_induced_flow"):
+        assert key in s
+    h = read_csv(out / "history.csv")
+    assert list(h["iteration"]) == list(range(7))
+    assert np.all(np.diff(h["best_cost"][h["best_feasible"] > 0]) <= 0)  # the best never gets worse
+    for f in ("checkpoint.npz", "run.json", "optimum/summary.json", "optimum/history.csv"):
+        assert (out / f).is_file(), f
+    for fig in ("convergence", "tip_path", "power", "lift_to_weight", "angle_of_attack"):
+        assert (out / "figures" / f"{fig}.png").is_file(), fig
+
+
+def test_same_seed_same_optimum_and_resume_matches(tmp_path, engine, monkeypatch):
+    """Same case and seed -> identical optimum; interrupted (Ctrl-C inside an evaluation) and
+    resumed -> the same history and optimum as the uninterrupted run, bit for bit."""
+    case = load_case(tiny(tmp_path, "hawkmoth_level_V5_opt.yaml", iterations=8))
+    a = run_optimisation(case, tmp_path / "a", engine, figures=False)
+    b = run_optimisation(case, tmp_path / "b", engine, figures=False)
+    assert a["optimum_kinematics"] == b["optimum_kinematics"]
+
+    calls = {"n": 0}
+    real = engine.evaluate
+
+    def interrupting(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 5:  # during iteration 4
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(engine, "evaluate", interrupting)
+    c = run_optimisation(case, tmp_path / "c", engine, figures=False)
+    assert c["stop_reason"] == "interrupted" and c["iterations"] == 3
+    monkeypatch.setattr(engine, "evaluate", real)
+    d = run_optimisation(case, tmp_path / "c", engine, resume=True, figures=False)
+    assert d["optimum_kinematics"] == a["optimum_kinematics"]
+    assert d["evaluations"] == a["evaluations"] and d["stop_reason"] == a["stop_reason"]
+    ha, hd = read_csv(tmp_path / "a" / "history.csv"), read_csv(tmp_path / "c" / "history.csv")
+    for k in ("iteration", "best_cost", "best_violation", "best_lift_to_weight", "feasible_fraction"):
+        assert np.array_equal(ha[k], hd[k]), k
+
+
+def test_resume_refuses_another_case(tmp_path, engine):
+    case = load_case(tiny(tmp_path, "hawkmoth_hover_opt.yaml", iterations=2))
+    run_optimisation(case, tmp_path / "r", engine, figures=False)
+    other = load_case(tiny(tmp_path, "hawkmoth_level_V3_opt.yaml", iterations=2))
+    with pytest.raises(ValueError, match="another case"):
+        run_optimisation(other, tmp_path / "r", engine, resume=True, figures=False)
+
+
+def test_dragonfly_accelerating_optimisation(tmp_path, capsys):
+    out = tmp_path / "accel"
+    assert main([str(tiny(tmp_path, "dragonfly_accel.yaml", iterations=3, particles=12)), "--out", str(out)]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    kin = s["optimum_kinematics"]
+    assert set(kin) == {"forewing", "hindwing"}
+    assert kin["forewing"]["frequency_hz"] == kin["hindwing"]["frequency_hz"]  # same_frequency
+    for key in ("specific_excess_force_vertical", "specific_excess_force_horizontal", "acceleration_g",
+                "hindwing_lead_deg", "by_pair", "mean_angle_of_attack_75_deg"):
+        assert key in s, key
+    assert s["acceleration_g"] == pytest.approx(np.hypot(s["specific_excess_force_vertical"],
+                                                         s["specific_excess_force_horizontal"]))
+    assert -180 <= s["hindwing_lead_deg"] <= 180
+    for fig in ("tip_path", "angles", "convergence"):
+        assert (out / "figures" / f"{fig}.png").is_file()
+    assert "tip_hind_y" in read_csv(out / "optimum" / "history.csv")
+
+
+@pytest.mark.parametrize("executor", ["in_process", "processes"])
+def test_sweep_runs_each_condition_and_resumes(tmp_path, executor, capsys):
+    path = tiny(tmp_path, "dragonfly_level_sweep.yaml", iterations=2, particles=8,
+                sweep={"speed_m_s": [0.5, 1.5]})
+    data = yaml.safe_load(path.read_text())
+    data["optimise"]["executor"] = executor
+    path.write_text(yaml.safe_dump(data))
+    out = tmp_path / "sweep"
+    assert main([str(path), "--out", str(out)]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["kind"] == "sweep" and [c["label"] for c in s["conditions"]] == ["V_0.5", "V_1.5"]
+    assert (out / "V_0.5" / "summary.json").is_file() and (out / "figures" / "sweep.png").is_file()
+    assert len(read_csv(out / "sweep.csv")["speed_m_s"]) == 2
+    if executor == "in_process":  # resuming skips finished conditions
+        before = (out / "V_1.5" / "summary.json").stat().st_mtime_ns
+        assert main([str(path), "--resume", str(out)]) == 0
+        assert (out / "V_1.5" / "summary.json").stat().st_mtime_ns == before

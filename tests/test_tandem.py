@@ -1,0 +1,65 @@
+"""Tandem wings (3.2.2): the slipstream coupling of Eq. 3-44 and regression pins of the dragonfly."""
+import numpy as np
+import pytest
+
+from taichi_flap import model
+from conftest import DEG, DRAGONFLY
+
+GRID = model.Resolution(24, 240)
+
+
+def dragonfly_kinematics():
+    """Fixed, flying kinematics (fore / hind, Table 3-8 ranges): both pairs at 35 Hz."""
+    fore = [35.0, 20.0, 45.0, 5.0, 45.0, 0.0, 10.0, 60.0, 0.0, 0.0, 90.0, 0.5, 1, 2.0]
+    hind = [35.0, 20.0, 45.0, 5.0, 45.0, 0.0, -10.0, 60.0, 30.0, 0.0, 120.0, 0.5, 1, 2.0]
+    x = np.array(fore + hind, float)
+    for w in (0, 14):
+        x[w + 1:w + 11] *= DEG
+    return x[None, :]
+
+
+def test_without_forewing_induction_the_hindwing_sees_the_uncoupled_velocity(engine):
+    """a_f = 0 everywhere (induction off): the coupling factor (1 + a_f) is exactly 1."""
+    opts = model.ModelOptions(induced_flow=False)
+    on = engine.evaluate(dragonfly_kinematics(), DRAGONFLY, model.FlightCondition(1.5), opts, GRID)
+    off = engine.evaluate(dragonfly_kinematics(), DRAGONFLY, model.FlightCondition(1.5),
+                          model.ModelOptions(induced_flow=False, slipstream_coupling=False), GRID)
+    for key in ("lift_to_weight_by_pair", "thrust_to_weight_by_pair", "power_aero_per_kg_by_pair"):
+        assert np.array_equal(on[key], off[key])
+
+
+def test_coupling_changes_the_hindwing_inflow_angle_as_eq_3_44_says(engine):
+    """Eq. 3-44: tan psi_h = v_z (1 + a_f)(1 + a_h) / (v_y (1 - a'_h)). Between coupling on and off
+    only the factor (1 + a_f) and the hindwing's own induction differ, so at every step
+    tan psi_on (1 + a_h,off)(1 - a'_h,on) = tan psi_off (1 + a_f)(1 + a_h,on)(1 - a'_h,off)
+    (round-off: 1e-9); the forewing is untouched; and where a_f > 0 the normal inflow grows."""
+    x = dragonfly_kinematics()
+    flight = model.FlightCondition(1.5)
+    on = engine.evaluate(x, DRAGONFLY, flight, model.ModelOptions(), GRID, histories=True)
+    off = engine.evaluate(x, DRAGONFLY, flight, model.ModelOptions(slipstream_coupling=False), GRID, histories=True)
+    psi_on, psi_off = on["inflow_angle_75_by_pair"][0, :, 1], off["inflow_angle_75_by_pair"][0, :, 1]
+    a_f = on["axial_induction_75_by_pair"][0, :, 0]
+    a_on, a_off = on["axial_induction_75_by_pair"][0, :, 1], off["axial_induction_75_by_pair"][0, :, 1]
+    ap_on, ap_off = on["radial_induction_75_by_pair"][0, :, 1], off["radial_induction_75_by_pair"][0, :, 1]
+    lhs = np.tan(psi_on) * (1 + a_off) * (1 - ap_on)
+    rhs = np.tan(psi_off) * (1 + a_f) * (1 + a_on) * (1 - ap_off)
+    np.testing.assert_allclose(lhs, rhs, rtol=1e-9, atol=1e-12)
+    assert np.any(a_f > 0.05), "the test needs forewing induction to mean anything"
+    grows = a_f > 0
+    assert np.all(np.abs(lhs[grows]) >= np.abs(np.tan(psi_off[grows]) * (1 + a_on[grows]) * (1 - ap_off[grows])) - 1e-12)
+    # the forewing does not see the hindwing
+    for key in ("alpha_75_by_pair", "axial_induction_75_by_pair", "inflow_angle_75_by_pair"):
+        assert np.array_equal(on[key][..., 0], off[key][..., 0])
+    assert on["lift_to_weight_by_pair"][0, 0] == off["lift_to_weight_by_pair"][0, 0]
+    assert on["lift_to_weight_by_pair"][0, 1] != off["lift_to_weight_by_pair"][0, 1]
+
+
+def test_dragonfly_regression(engine):
+    """Our own numbers for fixed dragonfly kinematics at 24 x 240 (rel 1e-6, see test_validation)."""
+    res = engine.evaluate(dragonfly_kinematics(), DRAGONFLY, model.FlightCondition(1.5), model.ModelOptions(), GRID)
+    got = (res["lift_to_weight"][0], res["thrust_to_weight"][0], res["power_total_per_kg"][0],
+           res["lift_to_weight_by_pair"][0, 1])
+    assert got == pytest.approx(PINNED, rel=1e-6)
+
+
+PINNED = (0.6106282957, 0.1450130257, 34.79730071, 0.2882656384)  # L/W, T/W, P/W, hindwing L/W
