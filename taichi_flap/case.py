@@ -478,8 +478,9 @@ def load_case(path) -> Case:
                 raise CaseError(path, f"sweep.{key}", f"values must be {'> 0' if key != 'speed_m_s' else '>= 0'}, got {v!r}")
         sweep_items = tuple((key, float(v)) for v in values)
     shapes = data.get("compare_shapes") or []
-    if not isinstance(shapes, list) or any(s not in model.SHAPES[:2] for s in shapes):
-        raise CaseError(path, "compare_shapes", "must be a list of shapes from: tear_drop, hawkmoth_real")
+    allowed_shapes = [s for s in model.SHAPES if s != "table"]
+    if not isinstance(shapes, list) or any(s not in allowed_shapes for s in shapes):
+        raise CaseError(path, "compare_shapes", "must be a list of shapes from: " + ", ".join(allowed_shapes))
     return Case(name=name, path=str(path), insect=model.Insect(body_mass=body_mass * 1e-6, wing=wing, hindwing=hindwing),
                 flight=model.FlightCondition(speed=flight["speed_m_s"]), parameters=params,
                 options=options, resolution=model.Resolution(**res), engine=EngineSettings(**eng),

@@ -42,9 +42,16 @@ HAWKMOTH_LOWER = (
     (0.61, (-0.6591, 3.4988, -10.5598, 9.8870, 0.0)),  # 0.37 <= r_hat < 0.61
     (math.inf, (-0.7647, 3.1200, -5.2961, 3.2217, 0.0)),  # r_hat >= 0.61
 )
+# Dragonfly real wings, Eq. 3-3 / Table 3-3: (upper edge, lower edge) coefficients a..f.
+DRAGONFLY_EDGES = {
+    "dragonfly_forewing_real": ((0.0154, 0.4146, -0.4984, -2.6774, 6.7850, -4.0250),
+                                (-0.0273, -1.0711, 3.1849, -5.5107, 5.2309, -1.8304)),
+    "dragonfly_hindwing_real": ((0.0321, -0.0206, 0.9173, -4.0000, 6.8385, -3.7509),
+                                (-0.0144, -2.6763, 7.6848, -8.9040, 4.5981, -0.7086)),
+}
 AREA_QUADRATURE_POINTS = 100_000
 
-SHAPES = ("tear_drop", "hawkmoth_real", "table")
+SHAPES = ("tear_drop", "hawkmoth_real", "dragonfly_forewing_real", "dragonfly_hindwing_real", "table")
 
 
 @dataclass(frozen=True)
@@ -168,6 +175,10 @@ def _normalised_chord(wing: Wing, r_hat):
         return hawkmoth_normalised_chord(r_hat)
     if wing.shape == "table":
         return table_normalised_chord(wing, r_hat)
+    if wing.shape in DRAGONFLY_EDGES:  # Eq. 3-3
+        upper, lower = DRAGONFLY_EDGES[wing.shape]
+        r_hat = np.asarray(r_hat, dtype=float)
+        return np.maximum(_poly(upper, r_hat) - _poly(lower, r_hat), 0.0)
     raise ValueError(f"shape {wing.shape!r} has no normalised-chord function")
 
 

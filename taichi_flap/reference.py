@@ -115,10 +115,28 @@ def _hawkmoth_chord_hat(r_hat):
     return np.maximum(_quartic(_HM_UPPER, r_hat) - lower, 0.0)
 
 
+# Eq. 3-3 / Table 3-3 (dragonfly real wings): (upper, lower) coefficients a..f, ascending powers.
+_DF_EDGES = {
+    "dragonfly_forewing_real": ((0.0154, 0.4146, -0.4984, -2.6774, 6.7850, -4.0250),
+                                (-0.0273, -1.0711, 3.1849, -5.5107, 5.2309, -1.8304)),
+    "dragonfly_hindwing_real": ((0.0321, -0.0206, 0.9173, -4.0000, 6.8385, -3.7509),
+                                (-0.0144, -2.6763, 7.6848, -8.9040, 4.5981, -0.7086)),
+}
+
+
+def _quintic(coeffs, x):
+    """a + b x + c x^2 + d x^3 + e x^4 + f x^5 (Eq. 3-3)."""
+    return sum(c * x**i for i, c in enumerate(coeffs))
+
+
 def _chord_hat(wing: Wing, r_hat):
     """ĉ(r̂) of the real wing or of the user's table (piecewise linear, constant beyond the ends)."""
     if wing.shape == "hawkmoth_real":
         return _hawkmoth_chord_hat(r_hat)
+    if wing.shape in _DF_EDGES:  # Eq. 3-3: upper minus lower edge, >= 0
+        upper, lower = _DF_EDGES[wing.shape]
+        r_hat = np.asarray(r_hat, dtype=float)
+        return np.maximum(_quintic(upper, r_hat) - _quintic(lower, r_hat), 0.0)
     if wing.shape == "table":
         return np.interp(
             r_hat,
@@ -149,7 +167,7 @@ def wing_geometry(wing: Wing, n_span: int) -> dict:
     m_prime (wing mass per unit span at r, kg/m) and r2 (radius of gyration, m).
     """
     R = wing.span
-    if wing.shape not in ("tear_drop", "hawkmoth_real", "table"):
+    if wing.shape not in ("tear_drop", "hawkmoth_real", "table", *_DF_EDGES):
         raise ValueError(f"unknown wing shape {wing.shape!r}")
     x = (np.arange(_QUADRATURE_POINTS) + 0.5) / _QUADRATURE_POINTS  # midpoints on [0, 1]
     if wing.shape == "tear_drop":

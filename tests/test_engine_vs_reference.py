@@ -117,3 +117,18 @@ def test_tandem_wings_agree(engine, coupling, speed):
     assert_agree(ours, ref, keys=KEYS + reference.PAIR_OUTPUT_KEYS, where=f"tandem coupling={coupling}")
     hist = reference.HISTORY_KEYS + reference.PAIR_HISTORY_KEYS
     assert_agree({k: ours[k][:1] for k in hist}, {k: ref[k][:1] for k in hist}, keys=hist, where="tandem histories")
+
+
+def test_dragonfly_real_wings_agree(engine):
+    """Eq. 3-3 real wings of both pairs (Table 3-3) against the reference."""
+    from conftest import DRAGONFLY, random_dragonfly_kinematics
+
+    insect = replace(DRAGONFLY, wing=replace(DRAGONFLY.wing, shape="dragonfly_forewing_real"),
+                     hindwing=replace(DRAGONFLY.hindwing, shape="dragonfly_hindwing_real"))
+    assert model.wing_area(insect.wing) == pytest.approx(27.85e-3 * 5.88e-3)  # equal area (4.2.4)
+    params = random_dragonfly_kinematics(np.random.default_rng(5), 4)
+    for speed in (0.0, 1.5):
+        flight = model.FlightCondition(speed=speed)
+        ours = engine.evaluate(params, insect, flight, model.ModelOptions(), GRID)
+        ref = reference.evaluate(params, insect, flight, model.ModelOptions(), GRID)
+        assert_agree(ours, ref, keys=KEYS + reference.PAIR_OUTPUT_KEYS, where=f"dragonfly real V={speed}")
