@@ -174,7 +174,11 @@ def attack_terms(u, v, eta, w_y, w_z, mode):
 def tip_loss(r_hat, sin_psi, cos_psi, n_wing):
     # Eqs. 3-37, 3-38 with |sin psi_t|; psi_t = atan(r_hat tan psi) written algebraically
     sin_psi_t = r_hat * ti.abs(sin_psi) / ti.sqrt(cos_psi * cos_psi + r_hat * r_hat * sin_psi * sin_psi)
-    return 2.0 / PI * ti.acos(ti.exp(-0.5 * n_wing * (1.0 - r_hat) / sin_psi_t))
+    x = 0.5 * n_wing * (1.0 - r_hat) / sin_psi_t
+    F_m = 1.0  # for x > 40, exp(-x) < 5e-18 and F_m rounds to 1 (saves exp and acos)
+    if x < 40.0:
+        F_m = 2.0 / PI * ti.acos(ti.exp(-x))
+    return F_m
 
 
 # ---------------------------------------------------------------- induced flow (3.2.1, 3.2.3)

@@ -107,8 +107,11 @@ def _run_optimisation(case, out_dir, args) -> int:
     kin = s["optimum_kinematics"]
     for name, sub in (kin.items() if "forewing" in kin else [("kinematics", kin)]):
         print(f"  {name}: " + ", ".join(f"{k} = {v:.4g}" for k, v in sub.items()))
-    for k in ("propulsive_efficiency", "specific_excess_force_vertical", "specific_excess_force_horizontal",
-              "acceleration_g", "hindwing_lead_deg"):
+    shown = ["propulsive_efficiency"] if s["speed_m_s"] > 0 else []
+    if s["flight_mode"]["objective"] == "max_excess_force":
+        shown += ["specific_excess_force_vertical", "specific_excess_force_horizontal", "acceleration_g"]
+    shown.append("hindwing_lead_deg")
+    for k in shown:
         if k in s:
             print(f"  {k} = {s[k]:.4g}")
     print(f"  wrote {out_dir}/summary.json, history.csv, checkpoint.npz, figures/, optimum/")
