@@ -27,7 +27,7 @@ import time
 import numpy as np
 
 from . import __version__, model
-from .case import Case, CaseError, kinematics_from_mapping, load_case, parameters_to_case_units
+from .case import Case, CaseError, load_case, pair_kinematics_from_mapping, parameters_to_case_units
 from .evaluation import evaluate_case, figures_of, settings_of
 from .results import write_csv, write_json
 
@@ -57,12 +57,14 @@ SENSITIVITY_DEFINITIONS = {
                "wing pair; m_insect is not changed by m_wing",
     "change_percent": "100 (x / x_baseline - 1) for the input and for F and P",
     "sensitivity_index": "mean of |dF %| and |dP %| at -10 % and +10 % of the input (4 numbers); inputs are "
-                         "ranked by it",
+                         "ranked by it (ranking_by_force, ranking_by_power: by |dF %| or |dP %| alone)",
     "elasticity": "(d% at +10 % - d% at -10 %) / 20: % change of F (or P) per % change of the input",
     "C_t": "held at its baseline value (the case's, or Eq. 3-19 for the baseline wing) for every change, so "
            "that a change of R or c_bar does not also change C_t through the aspect ratio",
     "engine_calls": "the engine batches kinematic parameter sets, not models: each changed model input is a "
                     "separate engine call with one parameter set",
+    "wing_pairs": "with two wing pairs (tandem), an input is changed by the same % on both pairs; input_value "
+                  "is the forewing's",
 }
 
 # ---------------------------------------------------------------------------------------------
@@ -111,8 +113,19 @@ def _header(case: Case, study: str) -> dict:
 
 
 def _pin_ct(case: Case) -> Case:
-    """The case with C_t set explicitly to the value it uses (its own or Eq. 3-19)."""
-    return case.with_wing(translational_coefficient=model.translational_coefficient(case.insect.wing))
+    """The case with C_t set explicitly to the value each wing pair uses (its own or Eq. 3-19)."""
+    ins = case.insect
+    pin = lambda w: replace(w, translational_coefficient=model.translational_coefficient(w))  # noqa: E731
+    return replace(case, insect=replace(ins, wing=pin(ins.wing),
+                                        hindwing=None if ins.hindwing is None else pin(ins.hindwing)))
+
+
+def _scaled(case: Case, field_name: str, factor: float) -> Case:
+    """The case with one wing input multiplied by factor (on every wing pair of the insect)."""
+    ins = case.insect
+    scale = lambda w: replace(w, **{field_name: getattr(w, field_name) * factor})  # noqa: E731
+    return replace(case, insect=replace(ins, wing=scale(ins.wing),
+                                        hindwing=None if ins.hindwing is None else scale(ins.hindwing)))
 
 
 def _figures_of_case(engine, case: Case, resolution=None) -> dict:
@@ -154,7 +167,7 @@ def sensitivity_screening(case: Case, engine, changes=SENSITIVITY_CHANGES, input
         rows = [dict(change_percent=0.0, value=x0, **baseline)]
         for ch in changes:
             value = x0 * (1.0 + ch / 100.0)
-            figs = _figures_of_case(engine, base.with_wing(**{field_name: value}), res)
+            figs = _figures_of_case(engine, _scaled(base, field_name, 1.0 + ch / 100.0), res)
             calls += 1
             rows.append(dict(change_percent=float(ch), value=value, **figs))
         for row in rows:
@@ -189,6 +202,16 @@ def _rank(inputs_rows: dict, changes) -> list:
     for i, r in enumerate(ranking, 1):
         r["rank"] = i
     return ranking
+
+
+def _rank_by(ranking, quantity, changes) -> list:
+    """Input keys by the mean |% change| of one quantity (force or power) at the extreme changes."""
+    lo, hi = min(changes), max(changes)
+
+    def size(r):
+        v = [abs(r[f"{quantity}_change_percent_at_{c:+d}"]) for c in (lo, hi)]
+        return float(np.nanmean(v)) if np.any(np.isfinite(v)) else 0.0
+    return [r["input"] for r in sorted(ranking, key=lambda r: -size(r))]
 
 
 def _sensitivity_csv(inputs_rows: dict) -> dict:
@@ -226,6 +249,13 @@ def run_sensitivity(case: Case, out_dir, engine, changes=SENSITIVITY_CHANGES, re
         raise CaseError(case.path, "mode", f"the sensitivity screening needs given kinematics (mode: evaluate); this "
                         f"is an optimisation case (mode: {case.mode}): add --reoptimise to optimise first and "
                         "screen the optimum, or pass an evaluation case such as cases/hawkmoth_table_4_1_V5.yaml")
+    unknown = [k for k in (reoptimise_inputs or []) if k not in SENSITIVITY_INPUTS]
+    if unknown:
+        raise CaseError(case.path, None, f"unknown input {unknown[0]!r} for --inputs; allowed: "
+                        + ", ".join(SENSITIVITY_INPUTS))
+    if reoptimise and case.sweep:
+        raise CaseError(case.path, "sweep", "--reoptimise takes one flight condition; this case sweeps "
+                        f"{case.sweep[0][0]}: remove the sweep (or copy the case with one value)")
     summary = _header(case, "sensitivity")
     reopt = None
     if reoptimise:
@@ -235,7 +265,8 @@ def run_sensitivity(case: Case, out_dir, engine, changes=SENSITIVITY_CHANGES, re
         print(f"sensitivity: optimising the baseline of {case.name} ...", file=stream, flush=True)
         base_run = _optimise(opt_case, out_dir / "optimisations" / "baseline", engine)
         screen_case = replace(opt_case, mode="evaluate", optimise=None, compare_shapes=(),
-                              parameters=kinematics_from_mapping(case.path, base_run["optimum_kinematics"]))
+                              parameters=pair_kinematics_from_mapping(case.path, base_run["optimum_kinematics"],
+                                                                      case.n_pairs))
         reopt = {"baseline": base_run, "case": opt_case}
     else:
         screen_case = case
@@ -258,6 +289,8 @@ def run_sensitivity(case: Case, out_dir, engine, changes=SENSITIVITY_CHANGES, re
                        "rows": rows} for k, rows in inputs_rows.items()},
         "ranking": ranking,
         "most_sensitive": [r["input"] for r in ranking[:2]],
+        "ranking_by_force": _rank_by(ranking, "force", changes),
+        "ranking_by_power": _rank_by(ranking, "power", changes),
         "engine_calls": calls,
         "note": f"the engine batches kinematic parameter sets, not models: the {calls} models (baseline and "
                 f"{calls - 1} changed inputs) were {calls} separate engine calls",
@@ -266,10 +299,6 @@ def run_sensitivity(case: Case, out_dir, engine, changes=SENSITIVITY_CHANGES, re
     write_csv(out_dir / "sensitivity.csv", _sensitivity_csv(inputs_rows))
     if reoptimise:
         chosen = list(reoptimise_inputs or summary["most_sensitive"])
-        for key in chosen:
-            if key not in SENSITIVITY_INPUTS:
-                raise CaseError(case.path, None, f"unknown input {key!r} for --inputs; allowed: "
-                                + ", ".join(SENSITIVITY_INPUTS))
         summary["reoptimisation"] = _reoptimise(reopt["case"], reopt["baseline"], chosen, changes, out_dir, engine,
                                                 stream)
     summary["wall_time_s"] = time.perf_counter() - t0
@@ -305,6 +334,13 @@ def _optimise(case: Case, out_dir, engine) -> dict:
     }
 
 
+def _flat_kinematics(kin: dict) -> dict:
+    """{'forewing': {...}, 'hindwing': {...}} -> {'forewing.key': ...}; one pair stays as it is."""
+    if "forewing" in kin:
+        return {f"{pair}.{k}": v for pair, sub in kin.items() for k, v in sub.items()}
+    return dict(kin)
+
+
 def _reoptimise(opt_case: Case, baseline: dict, inputs, changes, out_dir, engine, stream) -> dict:
     """Figure 3-14: re-optimise with each chosen input changed; kinematics in % of the baseline optimum."""
     o = opt_case.optimise
@@ -329,11 +365,13 @@ def _reoptimise(opt_case: Case, baseline: dict, inputs, changes, out_dir, engine
         for ch in changes:
             label = f"{key}_{ch:+d}pct"
             print(f"sensitivity: re-optimising with {key} {ch:+d} % ...", file=stream, flush=True)
-            run = _optimise(opt_case.with_wing(**{field_name: x0 * (1.0 + ch / 100.0)}),
-                            out_dir / "optimisations" / label, engine)
+            run = _optimise(_scaled(opt_case, field_name, 1.0 + ch / 100.0), out_dir / "optimisations" / label,
+                            engine)
             kin_change = {}
+            base_kin = _flat_kinematics(baseline["optimum_kinematics"])
+            run_kin = _flat_kinematics(run["optimum_kinematics"])
             for name in free:
-                b, v = float(baseline["optimum_kinematics"][name]), float(run["optimum_kinematics"][name])
+                b, v = float(base_kin[name]), float(run_kin[name])
                 lo, hi = bounds[name]
                 add_row(key, ch, name, b, v, hi - lo)
                 kin_change[name] = _percent(v, b)
@@ -347,7 +385,8 @@ def _reoptimise(opt_case: Case, baseline: dict, inputs, changes, out_dir, engine
               {k: np.array(v, dtype=object if k in ("input", "parameter") else float) for k, v in rows.items()})
     return {
         "inputs": list(inputs), "changes_percent": list(changes), "baseline": baseline, "runs": runs,
-        "search": {"max_iterations": o.max_iterations, "particles": o.particles or o.particles_per_dimension * len(free),
+        "search": {"max_iterations": o.max_iterations,
+                   "particles": o.particles or o.particles_per_dimension * len(free),
                    "search_resolution": asdict(o.search_resolution or opt_case.resolution),
                    "full_resolution": asdict(opt_case.resolution), "seed": o.seed},
         "note": "every optimisation uses the same seed and settings, so the changes are the input's, plus the "
@@ -383,6 +422,9 @@ def observed_order(values, grids):
     out["order"] = p
     if not out["monotone"]:
         out["note"] = "oscillatory convergence: p from the magnitudes of the differences"
+    elif p <= 0:
+        out["note"] = ("the differences do not shrink: not in the asymptotic range (or noise, e.g. of the "
+                       "induction tolerance)")
     if out["monotone"] and p > 0:
         ext = f3 + d2 / (r**p - 1.0)
         out["extrapolated"] = ext
@@ -485,7 +527,8 @@ def run_convergence(case: Case, out_dir, engine, span_list=CONVERGENCE_SPAN, ste
                        "lift_normalised": [v[0] for v in time_sweep], "power_normalised": [v[1] for v in time_sweep]},
         "observed_order": {"span_elements": orders(span_sweep, span_list), "time_steps": orders(time_sweep, steps_list),
                            "formula": "p = log(|f2 - f1| / |f3 - f2|) / log(r) on the last three grids of a sweep "
-                                      "(f3 the finest, r the refinement ratio); extrapolated = f3 + (f3 - f2)/(r^p - 1)"},
+                                      "(f3 the finest, r the refinement ratio); "
+                                      "extrapolated = f3 + (f3 - f2)/(r^p - 1)"},
         "tolerance_percent": tolerance_percent,
         "coarsest_grid_within_tolerance": coarsest,
         "coarsest_grid_rule": "the candidate (pair of the span and time lists, finest excluded) with the fewest "
@@ -652,7 +695,7 @@ def _parser():
 
     s = sub.add_parser("sensitivity", help="one-at-a-time sensitivity of force and power to the inputs of Table 3-9",
                        description="Change R, c_bar, m_wing, C_t, C_D(0), C_D(pi/2), C_r, mu1, mu2 one at a time "
-                                   "by -10, -5, +5, +10 %% and write the change of total force and power "
+                                   "by -10, -5, +5, +10 % and write the change of total force and power "
                                    "(Figure 3-13); with --reoptimise, the change of the optimised kinematics for "
                                    "the two most sensitive inputs (Figure 3-14).")
     common(s, DEFAULT_CASES["sensitivity"])
@@ -682,12 +725,13 @@ def _parser():
     c.add_argument("--steps", type=_int_list, help="time-step counts (default: " +
                    ",".join(map(str, CONVERGENCE_STEPS)) + ")")
     c.add_argument("--quick", action="store_true", help="shorter lists: span " +
-                   ",".join(map(str, CONVERGENCE_SPAN_QUICK)) + ", steps " + ",".join(map(str, CONVERGENCE_STEPS_QUICK)))
+                   ",".join(map(str, CONVERGENCE_SPAN_QUICK)) + ", steps " +
+                   ",".join(map(str, CONVERGENCE_STEPS_QUICK)))
     c.add_argument("--tolerance", type=float, default=CONVERGENCE_TOLERANCE_PERCENT,
                    help="tolerance of the coarsest grid, %% of the finest (default 0.5)")
 
     p = sub.add_parser("plunge", help="lift, w_rel and alpha of the pure plunge of Ol et al. (Figures 3-9, 3-10)",
-                       description="Lift over the cycle and against the angle of attack at 75 %% span with and "
+                       description="Lift over the cycle and against the angle of attack at 75 % span with and "
                                    "without induced flow (Figure 3-9), and w_rel and alpha (Figure 3-10).")
     common(p, DEFAULT_CASES["plunge"])
     return ap
@@ -743,14 +787,18 @@ def _print_sensitivity(s, out_dir):
         print(f"  {r['rank']:>4} {r['input']:<8} {r['sensitivity_index']:8.3f} "
               f"{r[f'force_change_percent_at_{lo:+d}']:9.3f} {r[f'force_change_percent_at_{hi:+d}']:9.3f} "
               f"{r[f'power_change_percent_at_{lo:+d}']:9.3f} {r[f'power_change_percent_at_{hi:+d}']:9.3f}")
-    print(f"  most sensitive: {', '.join(s['most_sensitive'])}; {s['note']}")
+    print(f"  most sensitive: {', '.join(s['most_sensitive'])} (by force alone: "
+          f"{', '.join(s['ranking_by_force'][:2])}; by power alone: {', '.join(s['ranking_by_power'][:2])})")
+    print(f"  {s['note']}")
     if "reoptimisation" in s:
         ro = s["reoptimisation"]
         print(f"  baseline optimum: P/W = {ro['baseline']['power_to_weight_W_per_kg']:.3f} W/kg")
         for run in ro["runs"]:
+            kc = {k: v for k, v in run["kinematics_change_percent_of_baseline"].items() if math.isfinite(v)}
+            big = max(kc, key=lambda k: abs(kc[k])) if kc else None
             print(f"  re-optimised with {run['input']} {run['input_change_percent']:+.0f} %: P/W = "
-                  f"{run['power_to_weight_W_per_kg']:.3f} W/kg ({run['power_change_percent']:+.2f} %), "
-                  f"f {run['kinematics_change_percent_of_baseline'].get('frequency_hz', float('nan')):+.2f} %")
+                  f"{run['power_to_weight_W_per_kg']:.3f} W/kg ({run['power_change_percent']:+.2f} %)"
+                  + (f", largest kinematic change {big} {kc[big]:+.1f} % of baseline" if big else ""))
     print(f"  wrote {out_dir}/summary.json, sensitivity.csv and figures/ in {s['wall_time_s']:.1f} s")
 
 
@@ -787,7 +835,8 @@ def _print_plunge(s, out_dir):
     for key in ("with_induced_flow", "without_induced_flow"):
         w = s[key]
         print(f"  {key.replace('_', ' ')}: peak C_L = {w['peak_lift_coefficient']:.3f} at t/T = "
-              f"{w['peak_at_cycle_fraction']:.3f}, min {w['min_lift_coefficient']:.3f}, mean {w['mean_lift_coefficient']:.3f}")
+              f"{w['peak_at_cycle_fraction']:.3f}, min {w['min_lift_coefficient']:.3f}, "
+              f"mean {w['mean_lift_coefficient']:.3f}")
     e = s["induced_flow_effect"]
     for k in ("w_rel_75_downstroke_m_s", "w_rel_75_upstroke_m_s", "alpha_75_downstroke_deg", "alpha_75_upstroke_deg"):
         v = e[k]

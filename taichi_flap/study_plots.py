@@ -23,6 +23,13 @@ PARAMETER_LABELS = {
 }
 
 
+def _parameter_label(key: str) -> str:
+    """'weaving_amplitude_deg' -> 'φm'; 'hindwing.weaving_amplitude_deg' -> 'hind φm'."""
+    pair, _, name = key.rpartition(".")
+    label = PARAMETER_LABELS.get(name, name)
+    return f"{pair[:-4]} {label}" if pair else label
+
+
 def study_figures(run_dir, pdf=False) -> list:
     """All figures of a study run folder (by its summary's `study`)."""
     run_dir = Path(run_dir)
@@ -75,7 +82,7 @@ def reoptimisation_figure(run_dir, pdf=False) -> Path:
     s = read_json(run_dir / "summary.json")
     h = read_csv(run_dir / "reoptimisation.csv")
     inputs = list(dict.fromkeys(h["input"].tolist()))
-    fig, axes = plt.subplots(len(inputs), 1, figsize=(8.0, 3.2 * len(inputs) + 0.6), squeeze=False)
+    fig, axes = plt.subplots(len(inputs), 1, figsize=(9.0, 3.2 * len(inputs) + 0.6), squeeze=False)
     for ax, key in zip(axes[:, 0], inputs):
         sel = h["input"] == key
         params = list(dict.fromkeys(h["parameter"][sel].tolist()))
@@ -90,15 +97,15 @@ def reoptimisation_figure(run_dir, pdf=False) -> Path:
             vals = np.array(vals)
             big = max(big, float(np.nanmax(np.abs(vals))) if np.any(np.isfinite(vals)) else 0.0)
             ax.bar(np.arange(len(params)) + (j - (len(changes) - 1) / 2) * width, np.nan_to_num(vals), width,
-                   label=f"{key} {ch:+.0f} %", color=f"C{j}")
+                   label=f"{ch:+.0f} %", color=f"C{j}")
         if big > 100.0:
             ax.set_yscale("symlog", linthresh=10.0)
         ax.axhline(0.0, color="0.5", lw=0.8)
         ax.set_xticks(np.arange(len(params)))
-        ax.set_xticklabels([PARAMETER_LABELS.get(p, p) for p in params])
+        ax.set_xticklabels([_parameter_label(p) for p in params])
         ax.set(ylabel="change of the optimum (% of baseline)",
                title=f"input {key} changed" + (" (symlog scale)" if big > 100.0 else ""))
-        ax.legend(fontsize=8, ncol=len(changes))
+        ax.legend(title=f"change of {key}", fontsize=8, loc="center left", bbox_to_anchor=(1.0, 0.5))
     axes[-1, 0].set_xlabel("optimised kinematic parameter (and P/W)")
     fig.suptitle(f"{s['case']}: change of the optimised kinematics")
     return _save(fig, run_dir / "figures" / "reoptimised_kinematics.png", pdf)
@@ -210,7 +217,8 @@ def plunge_figures(run_dir, pdf=False) -> list:
     for ax in (a1, a2):
         ax.text(0.02, 0.02, NOT_BUNDLED, transform=ax.transAxes, fontsize=7, color="0.35")
     fig.suptitle(f"{name}: pure plunge, h0 = {p['plunge_amplitude_75_over_chord']:.2f} c, "
-                 f"k = {p['reduced_frequency_k']:.3f}, St = {p['strouhal_number']:.3f}, Re = {p['reynolds_number']:.2g}")
+                 f"k = {p['reduced_frequency_k']:.3f}, St = {p['strouhal_number']:.3f}, "
+                 f"Re = {p['reynolds_number']:.2g}")
     out.append(_save(fig, run_dir / "figures" / "plunge_lift.png", pdf))
 
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 5.6), sharex=True)
