@@ -173,8 +173,9 @@ def attack_terms(u, v, eta, w_y, w_z, mode):
 @ti.func
 def tip_loss(r_hat, sin_psi, cos_psi, n_wing):
     # Eqs. 3-37, 3-38 with |sin psi_t|; psi_t = atan(r_hat tan psi) written algebraically
-    sin_psi_t = r_hat * ti.abs(sin_psi) / ti.sqrt(cos_psi * cos_psi + r_hat * r_hat * sin_psi * sin_psi)
-    x = 0.5 * n_wing * (1.0 - r_hat) / sin_psi_t
+    # 1 / |sin psi_t| = sqrt(cos^2 psi + r_hat^2 sin^2 psi) / (r_hat |sin psi|)
+    x = 0.5 * n_wing * (1.0 - r_hat) * ti.sqrt(cos_psi * cos_psi + r_hat * r_hat * sin_psi * sin_psi) / (
+        r_hat * ti.abs(sin_psi))
     F_m = 1.0  # for x > 40, exp(-x) < 5e-18 and F_m rounds to 1 (saves exp and acos)
     if x < 40.0:
         F_m = 2.0 / PI * ti.acos(ti.exp(-x))
@@ -185,16 +186,27 @@ def tip_loss(r_hat, sin_psi, cos_psi, n_wing):
 @ti.func
 def induction_update(a, ap, v_y, v_z, s, c_eta, s_eta, eta, r_hat, sigma, C_t, cd0, cd90, n_wing, a_max,
                      with_tip_loss, alpha_mode):
-    """One sweep of steps 1-8 of 3.2.3: new (limited) a, a' and the limited/degenerate flags."""
+    """One sweep of steps 1-8 of 3.2.3: new (limited) a, a' and the limited/degenerate flags.
+
+    Written with as few divisions as the formulas allow: |w| = |(u, v)| (R_eta is a rotation), so
+    psi and alpha follow from one reciprocal; Eqs. 3-39..3-41 are combined into one division each."""
     w_y = v_y * (1.0 - ap)  # Eq. 3-29
     w_z = v_z * (1.0 + a)
-    h = ti.sqrt(w_y * w_y + w_z * w_z)
-    sp, cp = 0.0, 1.0  # psi = atan2(w_z, |w_y|)
-    if h > 0.0:
-        sp, cp = w_z / h, ti.abs(w_y) / h
+    h2 = w_y * w_y + w_z * w_z
+    inv_h = 0.0
+    if h2 > 0.0:
+        inv_h = 1.0 / ti.sqrt(h2)
+    sp, cp = w_z * inv_h, ti.abs(w_y) * inv_h  # psi = atan2(w_z, |w_y|)
+    if h2 == 0.0:
+        cp = 1.0
     u = c_eta * w_y - s_eta * w_z
     v = s_eta * w_y + c_eta * w_z
-    sin2, cos_sq, sin_sq = attack_terms(u, v, eta, w_y, w_z, alpha_mode)
+    sin2, cos_sq, sin_sq = 0.0, 1.0, 0.0
+    if alpha_mode == 1:
+        sin2, cos_sq, sin_sq = attack_terms(u, v, eta, w_y, w_z, alpha_mode)
+    elif h2 > 0.0:  # alpha = atan(v / u), u^2 + v^2 = h^2
+        inv_h2 = inv_h * inv_h
+        sin2, cos_sq, sin_sq = 2.0 * u * v * inv_h2, u * u * inv_h2, v * v * inv_h2
     C_L = -s * C_t * sin2  # Eq. 3-33
     C_D = cd0 * cos_sq + cd90 * sin_sq  # Eq. 3-34
     C_y = C_L * sp + C_D * cp  # Eq. 3-32
@@ -209,16 +221,16 @@ def induction_update(a, ap, v_y, v_z, s, c_eta, s_eta, eta, r_hat, sigma, C_t, c
         F_m = 1.0
         if with_tip_loss == 1:
             F_m = tip_loss(r_hat, sp, cp, n_wing)
-        K_a = C_z / (4.0 * sp * sp)  # Eq. 3-41
-        K_ap = C_y / (4.0 * cp * sp)
+        # Eqs. 3-39..3-41: a = sigma K_a / (F - sigma K_a), K_a = C_z / (4 sin^2 psi)
+        den = 4.0 * sp * sp * F_m - sigma * C_z
         a_raw = ti.math.inf
-        den = F_m - sigma * K_a
         if den > 0.0:
-            a_raw = sigma * K_a / den  # Eq. 3-39
+            a_raw = sigma * C_z / den
+        # a' = sigma K_a' / (F + sigma K_a'), K_a' = C_y / (4 cos psi sin psi); cos psi > 0 here
+        den_p = 4.0 * cp * sp * F_m + sigma * C_y
         ap_raw = ti.math.inf
-        den_p = F_m + sigma * K_ap
-        if den_p > 0.0:
-            ap_raw = sigma * K_ap / den_p  # Eq. 3-40
+        if den_p * sp > 0.0:
+            ap_raw = sigma * C_y / den_p
         a_new = ti.min(ti.max(a_raw, 0.0), a_max)  # limiter, step 7 of 3.2.3
         ap_new = ti.min(ti.max(ap_raw, 0.0), a_max)
         if a_new != a_raw or ap_new != ap_raw:
@@ -357,7 +369,8 @@ def element_loads(rk, c, m_el, r_hat, vz_factor, q_de, q_dde, q_vf, eta, deta, d
     """Induction solve and forces of one element-step (Eqs. 3-13..3-18, 3-22, 3.2.3).
 
     Returns the aerodynamic and inertial forces per element (wing frame, x dr), the pitching
-    torque (x dr), the induction factors and counters, and |w| and alpha for the histories."""
+    torque (x dr), the induction factors and counters, |w| and the flow (u, v, w_y, w_z), from
+    which the histories take alpha and psi (computed only where they are recorded)."""
     rho, n_wing = g[C_RHO], g[C_NWING]
     C_t, cd0, cd90, C_r = wc[W_CT], wc[W_CD0], wc[W_CD90], wc[W_CR]
     b_t, dr = wc[W_THICK], wc[W_DR]
@@ -401,8 +414,7 @@ def element_loads(rk, c, m_el, r_hat, vz_factor, q_de, q_dde, q_vf, eta, deta, d
         Fi_y = m_el * v_f * deta
         Fi_z = -m_el * u_f * deta
         F_iner = ti.Vector([0.0, c_eta * Fi_y + s_eta * Fi_z, -s_eta * Fi_y + c_eta * Fi_z]) * dr
-    alpha = angle_of_attack(u, v, eta, w_y, w_z, alpha_mode)
-    return F_aero, F_iner, torque, a, ap, it, conv, lim, deg, sw, speed, alpha, ti.atan2(w_z, ti.abs(w_y))
+    return F_aero, F_iner, torque, a, ap, it, conv, lim, deg, sw, speed, ti.Vector([u, v, w_y, w_z])
 
 
 @ti.func
@@ -479,7 +491,7 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
         n_iter, max_iter, n_notconv, n_limited, n_degen, n_sweeps = 0, 0, 0, 0, 0, 0
         for k in range(n_span):
             rk = r[0, k]
-            Fa, Fi, tq, a, ap, it, conv, lim, deg, sw, speed, alpha, psi = element_loads(
+            Fa, Fi, tq, a, ap, it, conv, lim, deg, sw, speed, flow = element_loads(
                 rk, chord[0, k], mass_per_span[0, k], rk / wc0[W_SPAN], 1.0, qd0, qdd0, qv0, eta0, deta0,
                 ddeta0, prm0[0], wc0, g, induced, with_tip_loss, alpha_mode, inertia_mode, max_iterations)
             F_aero0 += Fa
@@ -494,17 +506,17 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
             n_degen += deg
             n_sweeps += sw
             if opts[O_HISTORY] == 1 and p == 0 and k == opts[O_K75]:
-                history[i, H_ALPHA] = alpha
+                history[i, H_ALPHA] = angle_of_attack(flow[0], flow[1], eta0, flow[2], flow[3], alpha_mode)
                 history[i, H_WREL] = speed
                 history[i, H_A] = a
                 history[i, H_AP] = ap
-                history[i, H_PSI] = psi
+                history[i, H_PSI] = ti.atan2(flow[3], ti.abs(flow[2]))
             if n_pairs == 2:
                 vz_factor = 1.0
                 if opts[O_COUPLING] == 1:
                     vz_factor = 1.0 + a  # forewing's axial induction at the same r/R (Eq. 3-44)
                 rk1 = r[1, k]
-                Fa, Fi, tq, a, ap, it, conv, lim, deg, sw, speed, alpha, psi = element_loads(
+                Fa, Fi, tq, a, ap, it, conv, lim, deg, sw, speed, flow = element_loads(
                     rk1, chord[1, k], mass_per_span[1, k], rk1 / wc1[W_SPAN], vz_factor, qd1, qdd1, qv1, eta1,
                     deta1, ddeta1, prm1[0], wc1, g, induced, with_tip_loss, alpha_mode, inertia_mode,
                     max_iterations)
@@ -520,11 +532,12 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
                 n_degen += deg
                 n_sweeps += sw
                 if opts[O_HISTORY] == 1 and p == 0 and k == opts[O_K75]:
-                    history[i, HIST_STRIDE + H_ALPHA] = alpha
+                    history[i, HIST_STRIDE + H_ALPHA] = angle_of_attack(flow[0], flow[1], eta1, flow[2], flow[3],
+                                                                        alpha_mode)
                     history[i, HIST_STRIDE + H_WREL] = speed
                     history[i, HIST_STRIDE + H_A] = a
                     history[i, HIST_STRIDE + H_AP] = ap
-                    history[i, HIST_STRIDE + H_PSI] = psi
+                    history[i, HIST_STRIDE + H_PSI] = ti.atan2(flow[3], ti.abs(flow[2]))
         # --- per pair: back to the stroke plane and earth; moments and power
         lift, thrust, pa, pi_, fz, fy, uref, e_hat, angles = pair_step_results(
             prm0, i, n_time, frame, psign, derivatives, pairing, F_aero0, G_aero0, F_iner0, G_iner0, torque0,
