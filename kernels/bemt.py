@@ -450,6 +450,42 @@ def pair_step_results(prm, i, n_time, frame, psign, derivatives, pairing, F_aero
             n_wing * ti.abs(Fe_aero[1]), wc[W_R2] * de.norm(), e_hat, ti.Vector([phi, theta, eta]))
 
 
+@ti.func
+def count_element(counts, it, conv, lim, deg, sw):
+    """Induction counters (iterations, max iterations, not converged, limited, degenerate, sweeps)."""
+    return ti.Vector([counts[0] + it, ti.max(counts[1], it), counts[2] + 1 - conv, counts[3] + lim,
+                      counts[4] + deg, counts[5] + sw])
+
+
+@ti.func
+def record_element(history: ti.template(), i, offset, flow, eta, alpha_mode, speed, a, ap):
+    """The 75 %-span histories of one pair: alpha, |w|, a, a', psi (flow = u, v, w_y, w_z)."""
+    history[i, offset + H_ALPHA] = angle_of_attack(flow[0], flow[1], eta, flow[2], flow[3], alpha_mode)
+    history[i, offset + H_WREL] = speed
+    history[i, offset + H_A] = a
+    history[i, offset + H_AP] = ap
+    history[i, offset + H_PSI] = ti.atan2(flow[3], ti.abs(flow[2]))
+
+
+@ti.func
+def record_step(steps: ti.template(), history: ti.template(), p, i, pair, results, with_history):
+    """Write one pair's per-step results (and, for particle 0, its tip path and angles)."""
+    lift, thrust, pa, pi_, fz, fy, uref, e_hat, angles = results
+    o = pair * PAIR_STRIDE
+    steps[p, i, o + P_LIFT] = lift
+    steps[p, i, o + P_THRUST] = thrust
+    steps[p, i, o + P_PAERO] = pa
+    steps[p, i, o + P_PINER] = pi_
+    steps[p, i, o + P_FZAERO] = fz
+    steps[p, i, o + P_FYAERO] = fy
+    steps[p, i, o + P_UREF] = uref
+    if with_history == 1 and p == 0:
+        h = pair * HIST_STRIDE
+        for j in ti.static(range(3)):
+            history[i, h + H_TIPX + j] = e_hat[j]
+            history[i, h + H_PHI + j] = angles[j]
+
+
 # ---------------------------------------------------------------- the swarm kernel
 @ti.kernel
 def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.types.ndarray(),
@@ -488,7 +524,8 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
         F_aero0, G_aero0, F_iner0, G_iner0 = zero, zero, zero, zero
         F_aero1, G_aero1, F_iner1, G_iner1 = zero, zero, zero, zero
         torque0, torque1 = 0.0, 0.0
-        n_iter, max_iter, n_notconv, n_limited, n_degen, n_sweeps = 0, 0, 0, 0, 0, 0
+        counts = ti.Vector([0, 0, 0, 0, 0, 0])
+        record = opts[O_HISTORY] == 1 and p == 0
         for k in range(n_span):
             rk = r[0, k]
             Fa, Fi, tq, a, ap, it, conv, lim, deg, sw, speed, flow = element_loads(
@@ -499,18 +536,9 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
             F_iner0 += Fi
             G_iner0 += rk * Fi
             torque0 += tq
-            n_iter += it
-            max_iter = ti.max(max_iter, it)
-            n_notconv += 1 - conv
-            n_limited += lim
-            n_degen += deg
-            n_sweeps += sw
-            if opts[O_HISTORY] == 1 and p == 0 and k == opts[O_K75]:
-                history[i, H_ALPHA] = angle_of_attack(flow[0], flow[1], eta0, flow[2], flow[3], alpha_mode)
-                history[i, H_WREL] = speed
-                history[i, H_A] = a
-                history[i, H_AP] = ap
-                history[i, H_PSI] = ti.atan2(flow[3], ti.abs(flow[2]))
+            counts = count_element(counts, it, conv, lim, deg, sw)
+            if record and k == opts[O_K75]:
+                record_element(history, i, 0, flow, eta0, alpha_mode, speed, a, ap)
             if n_pairs == 2:
                 vz_factor = 1.0
                 if opts[O_COUPLING] == 1:
@@ -525,61 +553,19 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
                 F_iner1 += Fi
                 G_iner1 += rk1 * Fi
                 torque1 += tq
-                n_iter += it
-                max_iter = ti.max(max_iter, it)
-                n_notconv += 1 - conv
-                n_limited += lim
-                n_degen += deg
-                n_sweeps += sw
-                if opts[O_HISTORY] == 1 and p == 0 and k == opts[O_K75]:
-                    history[i, HIST_STRIDE + H_ALPHA] = angle_of_attack(flow[0], flow[1], eta1, flow[2], flow[3],
-                                                                        alpha_mode)
-                    history[i, HIST_STRIDE + H_WREL] = speed
-                    history[i, HIST_STRIDE + H_A] = a
-                    history[i, HIST_STRIDE + H_AP] = ap
-                    history[i, HIST_STRIDE + H_PSI] = ti.atan2(flow[3], ti.abs(flow[2]))
+                counts = count_element(counts, it, conv, lim, deg, sw)
+                if record and k == opts[O_K75]:
+                    record_element(history, i, HIST_STRIDE, flow, eta1, alpha_mode, speed, a, ap)
         # --- per pair: back to the stroke plane and earth; moments and power
-        lift, thrust, pa, pi_, fz, fy, uref, e_hat, angles = pair_step_results(
+        record_step(steps, history, p, i, 0, pair_step_results(
             prm0, i, n_time, frame, psign, derivatives, pairing, F_aero0, G_aero0, F_iner0, G_iner0, torque0,
-            wc0, g, direction)
-        steps[p, i, P_LIFT] = lift
-        steps[p, i, P_THRUST] = thrust
-        steps[p, i, P_PAERO] = pa
-        steps[p, i, P_PINER] = pi_
-        steps[p, i, P_FZAERO] = fz
-        steps[p, i, P_FYAERO] = fy
-        steps[p, i, P_UREF] = uref
-        if opts[O_HISTORY] == 1 and p == 0:
-            history[i, H_TIPX] = e_hat[0]
-            history[i, H_TIPY] = e_hat[1]
-            history[i, H_TIPZ] = e_hat[2]
-            history[i, H_PHI] = angles[0]
-            history[i, H_THETA] = angles[1]
-            history[i, H_ETA] = angles[2]
+            wc0, g, direction), opts[O_HISTORY])
         if n_pairs == 2:
-            lift, thrust, pa, pi_, fz, fy, uref, e_hat, angles = pair_step_results(
+            record_step(steps, history, p, i, 1, pair_step_results(
                 prm1, i, n_time, frame, psign, derivatives, pairing, F_aero1, G_aero1, F_iner1, G_iner1,
-                torque1, wc1, g, direction)
-            steps[p, i, PAIR_STRIDE + P_LIFT] = lift
-            steps[p, i, PAIR_STRIDE + P_THRUST] = thrust
-            steps[p, i, PAIR_STRIDE + P_PAERO] = pa
-            steps[p, i, PAIR_STRIDE + P_PINER] = pi_
-            steps[p, i, PAIR_STRIDE + P_FZAERO] = fz
-            steps[p, i, PAIR_STRIDE + P_FYAERO] = fy
-            steps[p, i, PAIR_STRIDE + P_UREF] = uref
-            if opts[O_HISTORY] == 1 and p == 0:
-                history[i, HIST_STRIDE + H_TIPX] = e_hat[0]
-                history[i, HIST_STRIDE + H_TIPY] = e_hat[1]
-                history[i, HIST_STRIDE + H_TIPZ] = e_hat[2]
-                history[i, HIST_STRIDE + H_PHI] = angles[0]
-                history[i, HIST_STRIDE + H_THETA] = angles[1]
-                history[i, HIST_STRIDE + H_ETA] = angles[2]
-        steps[p, i, S_ITER] = n_iter
-        steps[p, i, S_MAXIT] = max_iter
-        steps[p, i, S_NOTCONV] = n_notconv
-        steps[p, i, S_LIMITED] = n_limited
-        steps[p, i, S_DEGEN] = n_degen
-        steps[p, i, S_SWEEPS] = n_sweeps
+                torque1, wc1, g, direction), opts[O_HISTORY])
+        for j in ti.static(range(6)):
+            steps[p, i, S_ITER + j] = counts[j]
 
 
 # reduced channels: the 7 pair channels of each pair (power |.| or positive part), then counters

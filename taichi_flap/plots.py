@@ -25,6 +25,12 @@ WITH = dict(color="C0", ls="-")
 WITHOUT = dict(color="C0", ls=":")
 
 
+def load_run(run_dir, table="history.csv"):
+    """A run folder's path, its summary.json and one of its CSV tables."""
+    run_dir = Path(run_dir)
+    return run_dir, read_json(run_dir / "summary.json"), read_csv(run_dir / table)
+
+
 def _plt():
     import matplotlib
 
@@ -51,9 +57,7 @@ def _save(fig, path, pdf=False):
 def evaluation_figures(run_dir, pdf=False, fig_dir=None) -> list:
     """L/W, power, angle of attack, induction factors and wing-tip path of an evaluation run."""
     plt = _plt()
-    run_dir = Path(run_dir)
-    s = read_json(run_dir / "summary.json")
-    h = read_csv(run_dir / "history.csv")
+    run_dir, s, h = load_run(run_dir, "history.csv")
     name = s["case"]
     x = h["cycle_fraction"]
     fig_dir = Path(fig_dir) if fig_dir else run_dir / "figures"
@@ -127,9 +131,7 @@ def evaluation_figures(run_dir, pdf=False, fig_dir=None) -> list:
 def convergence_figure(run_dir, pdf=False) -> Path:
     """Best P/W and its L/W against the iteration, as Figure 3-12, plus the feasible fraction."""
     plt = _plt()
-    run_dir = Path(run_dir)
-    s = read_json(run_dir / "summary.json")
-    h = read_csv(run_dir / "history.csv")
+    run_dir, s, h = load_run(run_dir, "history.csv")
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 5.6), sharex=True)
     it = h["iteration"]
     feas = h["best_feasible"] > 0.5
@@ -160,9 +162,7 @@ SWEEP_PANELS = {  # key in sweep.csv -> axis label; drawn when present (Figures 
 def sweep_figures(run_dir, pdf=False) -> list:
     """One panel per figure of merit against the swept condition, plus the kinematics."""
     plt = _plt()
-    run_dir = Path(run_dir)
-    s = read_json(run_dir / "summary.json")
-    h = read_csv(run_dir / "sweep.csv")
+    run_dir, s, h = load_run(run_dir, "sweep.csv")
     key = s["sweep_key"]
     x = h[key]
     xlabel = {"speed_m_s": "V (m/s)", "available_power_W_per_kg": "available P/W (W/kg)"}[key]

@@ -230,6 +230,18 @@ def _sensitivity_csv(inputs_rows: dict) -> dict:
     return {k: np.array(v, dtype=object if k in ("input", "symbol") else float) for k, v in cols.items()}
 
 
+def _finish(summary: dict, out_dir, t0, figures, pdf) -> dict:
+    """Write the study's summary.json, then its figures (drawn from the files), and return it."""
+    summary["wall_time_s"] = time.perf_counter() - t0
+    write_json(Path(out_dir) / "summary.json", summary)
+    if figures:
+        from .study_plots import study_figures
+
+        summary["figures"] = [str(p) for p in study_figures(out_dir, pdf=pdf)]
+        write_json(Path(out_dir) / "summary.json", summary)
+    return summary
+
+
 def _null_stream():
     return io.StringIO()
 
@@ -301,14 +313,7 @@ def run_sensitivity(case: Case, out_dir, engine, changes=SENSITIVITY_CHANGES, re
         chosen = list(reoptimise_inputs or summary["most_sensitive"])
         summary["reoptimisation"] = _reoptimise(reopt["case"], reopt["baseline"], chosen, changes, out_dir, engine,
                                                 stream)
-    summary["wall_time_s"] = time.perf_counter() - t0
-    write_json(out_dir / "summary.json", summary)
-    if figures:
-        from .study_plots import study_figures
-
-        summary["figures"] = [str(p) for p in study_figures(out_dir, pdf=pdf)]
-        write_json(out_dir / "summary.json", summary)
-    return summary
+    return _finish(summary, out_dir, t0, figures, pdf)
 
 
 def _optimisation_case(case: Case, overrides: dict) -> Case:
@@ -547,14 +552,7 @@ def run_convergence(case: Case, out_dir, engine, span_list=CONVERGENCE_SPAN, ste
               {k: np.array(v, dtype=object if k == "sweep" else (int if k in ("span_elements", "time_steps",
                                                                              "within_tolerance") else float))
                for k, v in cols.items()})
-    summary["wall_time_s"] = time.perf_counter() - t0
-    write_json(out_dir / "summary.json", summary)
-    if figures:
-        from .study_plots import study_figures
-
-        summary["figures"] = [str(p) for p in study_figures(out_dir, pdf=pdf)]
-        write_json(out_dir / "summary.json", summary)
-    return summary
+    return _finish(summary, out_dir, t0, figures, pdf)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -648,14 +646,7 @@ def run_plunge(case: Case, out_dir, engine, figures=True, pdf=False) -> dict:
         "experiment": "the measured lift of Ol et al. is not bundled with the package: the figures show the model only",
         "settings": settings_of(case, engine),
     })
-    summary["wall_time_s"] = time.perf_counter() - t0
-    write_json(out_dir / "summary.json", summary)
-    if figures:
-        from .study_plots import study_figures
-
-        summary["figures"] = [str(p) for p in study_figures(out_dir, pdf=pdf)]
-        write_json(out_dir / "summary.json", summary)
-    return summary
+    return _finish(summary, out_dir, t0, figures, pdf)
 
 
 # ---------------------------------------------------------------------------------------------

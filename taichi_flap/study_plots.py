@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .plots import WITH, WITHOUT, _plt, _save
+from .plots import load_run, WITH, WITHOUT, _plt, _save
 from .results import read_csv, read_json
 
 PARAMETER_LABELS = {
@@ -49,9 +49,7 @@ def study_figures(run_dir, pdf=False) -> list:
 def sensitivity_figure(run_dir, pdf=False) -> Path:
     """Figure 3-13: % change of total force and power against % change of each input."""
     plt = _plt()
-    run_dir = Path(run_dir)
-    s = read_json(run_dir / "summary.json")
-    h = read_csv(run_dir / "sensitivity.csv")
+    run_dir, s, h = load_run(run_dir, "sensitivity.csv")
     fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.4), sharex=True)
     inputs = list(dict.fromkeys(h["input"].tolist()))
     for i, key in enumerate(inputs):
@@ -78,9 +76,7 @@ def sensitivity_figure(run_dir, pdf=False) -> Path:
 def reoptimisation_figure(run_dir, pdf=False) -> Path:
     """Figure 3-14: change of the optimised kinematics (% of the baseline optimum) per input change."""
     plt = _plt()
-    run_dir = Path(run_dir)
-    s = read_json(run_dir / "summary.json")
-    h = read_csv(run_dir / "reoptimisation.csv")
+    run_dir, s, h = load_run(run_dir, "reoptimisation.csv")
     inputs = list(dict.fromkeys(h["input"].tolist()))
     fig, axes = plt.subplots(len(inputs), 1, figsize=(9.0, 3.2 * len(inputs) + 0.6), squeeze=False)
     for ax, key in zip(axes[:, 0], inputs):
@@ -114,9 +110,7 @@ def reoptimisation_figure(run_dir, pdf=False) -> Path:
 def grid_convergence_figure(run_dir, pdf=False) -> Path:
     """Figure 3-7: L/W and P/W normalised by the finest grid against span elements and time steps."""
     plt = _plt()
-    run_dir = Path(run_dir)
-    s = read_json(run_dir / "summary.json")
-    h = read_csv(run_dir / "convergence.csv")
+    run_dir, s, h = load_run(run_dir, "convergence.csv")
     tol = s["tolerance_percent"] / 100.0
     fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.2), sharey=True)
     for ax, sweep, key, other, label in (
@@ -147,9 +141,7 @@ def grid_convergence_figure(run_dir, pdf=False) -> Path:
 def grid_candidates_figure(run_dir, pdf=False) -> Path:
     """Largest deviation of L/W and P/W from the finest grid over the candidate grids."""
     plt = _plt()
-    run_dir = Path(run_dir)
-    s = read_json(run_dir / "summary.json")
-    h = read_csv(run_dir / "convergence.csv")
+    run_dir, s, h = load_run(run_dir, "convergence.csv")
     sel = h["sweep"] == "candidate"
     ns = sorted(set(h["span_elements"][sel].astype(int).tolist()))
     nt = sorted(set(h["time_steps"][sel].astype(int).tolist()))
@@ -193,9 +185,7 @@ NOT_BUNDLED = "experimental lift of Ol et al. not bundled: model only"
 def plunge_figures(run_dir, pdf=False) -> list:
     """Figure 3-9 (lift over the cycle and against alpha at 75 % span) and Figure 3-10 (w_rel, alpha)."""
     plt = _plt()
-    run_dir = Path(run_dir)
-    s = read_json(run_dir / "summary.json")
-    h = read_csv(run_dir / "plunge.csv")
+    run_dir, s, h = load_run(run_dir, "plunge.csv")
     name = s["case"]
     x = h["cycle_fraction"]
     p = s["parameters"]
