@@ -229,7 +229,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.quick:
         args.particles, args.span, args.steps, args.repeats = 28, 40, 400, 3
-    result = run(args.particles, args.span, args.steps, args.repeats, args.reference_particles, 1,
+    result = run(args.particles, args.span, args.steps, args.repeats, args.reference_particles, 3,
                  args.arch, args.precision, args.threads)
     print(format_table(result))
     if args.json:
