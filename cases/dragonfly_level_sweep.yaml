@@ -15,7 +15,7 @@ insect:                       # Table 5-2; coefficients Table 3-4
     mean_chord_mm: 5.88
     mass_mg: 1.219             # 1 % of the body mass (Table 5-2)
     thickness_mm: 0.1          # not given in the thesis (docs/MODEL.md section 2)
-    shape: tear_drop           # Eq. 3-1 (the real-wing polynomials of Table 3-3: not yet implemented)
+    shape: tear_drop           # Eq. 3-1; the real wing of Table 3-3: dragonfly_forewing_real
     drag_coefficient_0: 0.12
     drag_coefficient_90: 2.71
     rotational_coefficient: 3.141592653589793
@@ -26,7 +26,7 @@ insect:                       # Table 5-2; coefficients Table 3-4
     mean_chord_mm: 7.68
     mass_mg: 1.219             # 1 % of the body mass (Table 5-2)
     thickness_mm: 0.1          # not given in the thesis (docs/MODEL.md section 2)
-    shape: tear_drop           # Eq. 3-1 (the real-wing polynomials of Table 3-3: not yet implemented)
+    shape: tear_drop           # Eq. 3-1; the real wing of Table 3-3: dragonfly_hindwing_real
     drag_coefficient_0: 0.14
     drag_coefficient_90: 2.85
     rotational_coefficient: 3.141592653589793
