@@ -19,7 +19,6 @@ AVX-512), from /proc/cpuinfo; an estimate, not a measurement.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import platform
@@ -116,7 +115,6 @@ def run(n_particles=140, n_span=100, n_time=1000, repeats=5, ref_particles=4, re
     t_fused_off = _median_time(lambda: engine.evaluate(params, insect, flight, off, res), repeats)
     whole = {}
     t_whole = _median_time(lambda: whole.update(engine.evaluate(params, insect, flight, opts, res)), repeats)
-    b_steps = engine.evaluate(params[:1], insect, flight, opts, res)  # noqa: F841 (keeps shapes warm)
     steps[:] = 1.0
     t_red = _median_time(lambda: (bemt.reduce_cycle(steps, 0, red), sync()), repeats)
     sweeps = float(np.mean(whole["induction_sweeps_per_element_step"]))

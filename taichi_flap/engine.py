@@ -6,7 +6,6 @@ per-particle cycle means (and, on request, time histories of the first parameter
 """
 from __future__ import annotations
 
-import os
 import sys
 
 import numpy as np
@@ -76,7 +75,6 @@ class Engine:
         self.arch = state["actual_arch"]
         self.precision = precision
         self._dtype = state["dtype"]
-        from . import kernels  # noqa: F401  (imports taichi after init)
         from .kernels import bemt
         self._bemt = bemt
 

@@ -25,7 +25,7 @@ import numpy as np
 
 from . import __version__, model, pso
 from .case import KINEMATICS_KEYS, PAIR_NAMES, Case, parameters_to_case_units
-from .evaluation import figures_of, run_evaluation, settings_of
+from .evaluation import run_evaluation, settings_of
 from .flight import DEFAULT_OBJECTIVES, FlightMode
 from .results import read_csv, write_csv, write_json
 

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .plots import load_run, WITH, WITHOUT, _plt, _save
-from .results import read_csv, read_json
+from .results import read_json
 
 PARAMETER_LABELS = {
     "frequency_hz": "f", "stroke_plane_angle_deg": "β", "weaving_amplitude_deg": "φm",
