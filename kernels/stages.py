@@ -5,8 +5,8 @@ They write one checksum per (particle, step), so the compiler cannot drop the wo
 import taichi as ti
 
 from .bemt import (C_A0, C_ALIM, C_FLOOR, C_NWING, C_SPEED, C_TOL, O_ALPHA, O_DERIV, O_DIRECTION, O_FRAME,
-                   O_MAXIT, O_PITCHSIGN, O_TIPLOSS, PI, W_CD0, W_CD90, W_CT, W_SPAN, rotation_beta,
-                   solve_induction, step_kinematics, stroke_to_wing)
+                   O_MAXIT, O_PITCHSIGN, O_TIPLOSS, PI, W_CD0, W_CD90, W_CT, W_SPAN, pair_flow_state,
+                   solve_induction, step_kinematics)
 
 
 @ti.kernel
@@ -34,15 +34,11 @@ def kinematics_and_induction(params: ti.types.ndarray(), r: ti.types.ndarray(), 
         p = idx // n_time
         i = idx % n_time
         prm = ti.Vector([params[p, j] for j in ti.static(range(14))])
-        frame = opts[O_FRAME]
-        phi, theta, eta, dphi, dtheta, deta, ddeta, e_hat, de, dde = step_kinematics(
-            prm, i, n_time, frame, 1.0 * opts[O_PITCHSIGN], opts[O_DERIV])
-        Q = stroke_to_wing(phi, theta, frame) @ rotation_beta(prm[1])
         direction = -1.0
         if opts[O_DIRECTION] == 1:
             direction = 1.0
-        q_de = Q @ de
-        q_vf = Q @ ti.Vector([0.0, direction * consts[C_SPEED], 0.0])
+        q_de, q_dde, q_vf, eta, deta, ddeta = pair_flow_state(
+            prm, i, n_time, opts[O_FRAME], 1.0 * opts[O_PITCHSIGN], opts[O_DERIV], consts[C_SPEED], direction)
         c_eta, s_eta = ti.cos(eta), ti.sin(eta)
         acc = 0.0
         for k in range(n_span):

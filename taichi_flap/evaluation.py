@@ -109,7 +109,8 @@ def run_evaluation(case: Case, out_dir, engine, figures=True, fig_dir=None) -> d
         comparison = {}
         for shape in case.compare_shapes:
             c = case.with_wing(shape=shape)
-            s_on, s_off = evaluate_case(c, engine, histories=False)
+            # the case's own shape was evaluated above; the others once each
+            s_on, s_off = (on, off) if shape == case.insect.wing.shape else evaluate_case(c, engine, histories=False)
             comparison[shape] = {"with_induced_flow": figures_of(s_on), "without_induced_flow": figures_of(s_off),
                                  "wing_area_m2": model.wing_area(c.insect.wing)}
         summary["shape_comparison"] = comparison
@@ -147,23 +148,7 @@ def history_columns(on: dict, off: dict) -> dict:
     t = on["time"][0]
     deg = 180.0 / math.pi
     tip = on["tip_path"][0]
-    cols = _history_core(on, off, t, deg, tip)
-    for w, tag in enumerate(("", "_hind")[:on["lift_to_weight_t_by_pair"].shape[2]]):
-        cols[f"weaving_angle{tag}_deg"] = on["weaving_angle_by_pair"][0, :, w] * deg
-        cols[f"flapping_angle{tag}_deg"] = on["flapping_angle_by_pair"][0, :, w] * deg
-        cols[f"pitching_angle{tag}_deg"] = on["pitching_angle_by_pair"][0, :, w] * deg
-        if tag:
-            cols["lift_to_weight_fore"] = on["lift_to_weight_t_by_pair"][0, :, 0]
-            cols["lift_to_weight_hind"] = on["lift_to_weight_t_by_pair"][0, :, 1]
-            cols["alpha_75_hind_deg"] = on["alpha_75_by_pair"][0, :, 1] * deg
-            cols["axial_induction_75_hind"] = on["axial_induction_75_by_pair"][0, :, 1]
-            for j, axis in enumerate("xyz"):
-                cols[f"tip_hind_{axis}"] = on["tip_path_by_pair"][0, :, 1, j]
-    return cols
-
-
-def _history_core(on, off, t, deg, tip):
-    return {
+    cols = {
         "time_s": t,
         "cycle_fraction": t / t[-1],
         "lift_to_weight": on["lift_to_weight_t"][0],
@@ -183,3 +168,16 @@ def _history_core(on, off, t, deg, tip):
         "tip_y": tip[:, 1],
         "tip_z": tip[:, 2],
     }
+    for w, tag in enumerate(("", "_hind")[:on["lift_to_weight_t_by_pair"].shape[2]]):
+        cols[f"weaving_angle{tag}_deg"] = on["weaving_angle_by_pair"][0, :, w] * deg
+        cols[f"flapping_angle{tag}_deg"] = on["flapping_angle_by_pair"][0, :, w] * deg
+        cols[f"pitching_angle{tag}_deg"] = on["pitching_angle_by_pair"][0, :, w] * deg
+        if tag:
+            cols["lift_to_weight_fore"] = on["lift_to_weight_t_by_pair"][0, :, 0]
+            cols["lift_to_weight_hind"] = on["lift_to_weight_t_by_pair"][0, :, 1]
+            cols["alpha_75_hind_deg"] = on["alpha_75_by_pair"][0, :, 1] * deg
+            cols["axial_induction_75_hind"] = on["axial_induction_75_by_pair"][0, :, 1]
+            for j, axis in enumerate("xyz"):
+                cols[f"tip_hind_{axis}"] = on["tip_path_by_pair"][0, :, 1, j]
+    return cols
+

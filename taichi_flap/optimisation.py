@@ -89,8 +89,7 @@ class ParameterSpace:
 
 def _fingerprint(case: Case) -> str:
     raw = dict(case.raw)
-    for key in ("engine",):  # how it runs does not change what it computes
-        raw.pop(key, None)
+    raw.pop("engine", None)  # how it runs does not change what it computes
     return hashlib.sha256(json.dumps(raw, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
@@ -175,24 +174,25 @@ def run_optimisation(case: Case, out_dir, engine, resume=False, stream=None, fig
     else:
         write_json(run_file, {"fingerprint": fingerprint, "case_file": case.path, "case": case.name})
 
-    cache = {}
+    cache = {}  # position bytes -> (L/W, T/W, P/W) on the search grid, for the history of the best
+
+    def evaluate(X):
+        res = engine.evaluate(space.to_si(X), case.insect, case.flight, case.options, search_res)
+        for j in range(len(res["lift_to_weight"])):
+            cache[np.atleast_2d(X)[j].tobytes()] = (float(res["lift_to_weight"][j]),
+                                                    float(res["thrust_to_weight"][j]),
+                                                    float(res["power_total_per_kg"][j]))
+        return res
 
     def objective(X):
-        res = engine.evaluate(space.to_si(X), case.insect, case.flight, case.options, search_res)
-        cost, violation = search_mode.cost_and_violation(res)
-        for j in range(X.shape[0]):
-            cache[X[j].tobytes()] = (float(res["lift_to_weight"][j]), float(res["thrust_to_weight"][j]),
-                                     float(res["power_total_per_kg"][j]))
-        return cost, violation
+        return search_mode.cost_and_violation(evaluate(X))
 
     progress = Progress(o.max_iterations, stream, objective=mode.objective)
 
     def callback(info: pso.IterationInfo):
         key = info.best_position.tobytes()
         if key not in cache:  # after a resume: the best was found before it
-            r = engine.evaluate(space.to_si(info.best_position), case.insect, case.flight, case.options, search_res)
-            cache[key] = (float(r["lift_to_weight"][0]), float(r["thrust_to_weight"][0]),
-                          float(r["power_total_per_kg"][0]))
+            evaluate(info.best_position)
         lw, tw, pw = cache[key]
         row = {"iteration": info.iteration, "evaluations": info.evaluations, "wall_time_s": info.wall_time,
                "best_cost": info.best_cost, "best_violation": info.best_violation,
