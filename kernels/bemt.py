@@ -37,6 +37,9 @@ HIST_STRIDE = 11
 N_HIST = 22
 
 PI = 3.141592653589793
+# span elements solved together by solve_induction (interleaved dependency chains; 4 measured best
+# of 2, 4, 5, 10 on the 2-core CI machine, docs/PERFORMANCE.md)
+LANES = 4
 
 
 # ---------------------------------------------------------------- kinematics (3.1.2)
@@ -239,49 +242,68 @@ def induction_update(a, ap, v_y, v_z, s, c_eta, s_eta, eta, r_hat, sigma, C_t, c
 
 
 @ti.func
-def solve_induction(v_y, v_z, c_eta, s_eta, eta, r_hat, sigma, C_t, cd0, cd90, n_wing, tol, floor,
+def solve_induction(v_y, v_z, valid, c_eta, s_eta, eta, r_hat, sigma, C_t, cd0, cd90, n_wing, tol, floor,
                     a_start, a_max, max_iterations, with_tip_loss, alpha_mode):
-    """Fixed-point iteration of 3.2.3 for one element-step.
+    """Fixed-point iteration of 3.2.3 for LANES element-steps at once (one per lane).
 
-    Returns a, a', iterations (as the thesis's loop counts them), converged, limited, degenerate
-    and the sweeps actually computed (fewer than iterations after a 2-cycle shortcut).
+    v_y, v_z, r_hat, sigma are LANES-vectors, `valid` marks the lanes that hold an element. Each lane
+    follows exactly the scalar iteration (its own stopping test, its own shortcut); the lanes only
+    share the loop, so that the CPU overlaps their dependency chains (one sweep of one element is
+    a chain of sqrt, divisions, exp and acos, each waiting on the last). A lane that has stopped is
+    skipped. Returns per lane a, a', iterations (as the thesis's loop counts them), converged,
+    limited, degenerate and the sweeps actually computed (fewer than iterations after a 2-cycle
+    shortcut).
 
     Exact shortcut: the update depends on (a, a') only, so once a state repeats bit for bit after
     two sweeps the iteration is a 2-cycle (the limiter ping-pong of NOTES) and the state after
     `max_iterations` sweeps is known from the parity; the result is identical to iterating on."""
-    s = 1.0
-    if v_y < 0.0:
-        s = -1.0
-    a, ap = a_start, a_start
-    a_old, ap_old = -1.0, -1.0  # state one sweep before (a, ap)
-    lim_last = 0
-    iterations = 0
-    converged = 0
-    limited = 0
-    degenerate = 0
-    sweeps = 0
+    s = ti.Vector([1.0] * LANES)
+    a = ti.Vector([a_start] * LANES)
+    ap = ti.Vector([a_start] * LANES)
+    a_old = ti.Vector([-1.0] * LANES)  # state one sweep before (a, ap)
+    ap_old = ti.Vector([-1.0] * LANES)
+    lim_last = ti.Vector([0] * LANES)
+    iterations = ti.Vector([0] * LANES)
+    converged = ti.Vector([0] * LANES)
+    limited = ti.Vector([0] * LANES)
+    degenerate = ti.Vector([0] * LANES)
+    sweeps = ti.Vector([0] * LANES)
+    active = ti.Vector([0] * LANES)
+    for l in ti.static(range(LANES)):
+        if v_y[l] < 0.0:
+            s[l] = -1.0
+        if valid[l] == 1:
+            active[l] = 1
     for j in range(max_iterations):
-        iterations = j + 1
-        sweeps = j + 1
-        a_new, ap_new, lim, deg = induction_update(a, ap, v_y, v_z, s, c_eta, s_eta, eta, r_hat, sigma,
-                                                   C_t, cd0, cd90, n_wing, a_max, with_tip_loss, alpha_mode)
-        degenerate = deg
-        limited = lim
-        if deg == 1 or (ti.abs(a_new - a) <= tol * ti.max(ti.abs(a), floor)
-                        and ti.abs(ap_new - ap) <= tol * ti.max(ti.abs(ap), floor)):
-            converged = 1
-            a, ap = a_new, ap_new
+        n_active = 0
+        for l in ti.static(range(LANES)):
+            if active[l] == 1:
+                iterations[l] = j + 1
+                sweeps[l] = j + 1
+                a_new, ap_new, lim, deg = induction_update(a[l], ap[l], v_y[l], v_z[l], s[l], c_eta, s_eta, eta,
+                                                           r_hat[l], sigma[l], C_t, cd0, cd90, n_wing, a_max,
+                                                           with_tip_loss, alpha_mode)
+                degenerate[l] = deg
+                limited[l] = lim
+                if deg == 1 or (ti.abs(a_new - a[l]) <= tol * ti.max(ti.abs(a[l]), floor)
+                                and ti.abs(ap_new - ap[l]) <= tol * ti.max(ti.abs(ap[l]), floor)):
+                    converged[l] = 1
+                    a[l], ap[l] = a_new, ap_new
+                    active[l] = 0
+                elif a_new == a_old[l] and ap_new == ap_old[l]:  # 2-cycle: fast-forward to max_iterations
+                    if (max_iterations - (j + 1)) % 2 == 1:
+                        a_new, ap_new = a[l], ap[l]
+                        limited[l] = lim_last[l]
+                    a[l], ap[l] = a_new, ap_new
+                    iterations[l] = max_iterations
+                    active[l] = 0
+                else:
+                    a_old[l], ap_old[l] = a[l], ap[l]
+                    a[l], ap[l] = a_new, ap_new
+                    lim_last[l] = lim
+                    n_active += 1
+        if n_active == 0:
             break
-        if a_new == a_old and ap_new == ap_old:  # 2-cycle: fast-forward to max_iterations
-            if (max_iterations - iterations) % 2 == 1:
-                a_new, ap_new = a, ap
-                limited = lim_last
-            a, ap = a_new, ap_new
-            iterations = max_iterations
-            break
-        a_old, ap_old = a, ap
-        a, ap = a_new, ap_new
-        lim_last = lim
     return a, ap, iterations, converged, limited, degenerate, sweeps
 
 
@@ -364,28 +386,39 @@ def pair_flow_state(prm, i, n_time, frame, psign, derivatives, speed, direction)
 
 
 @ti.func
-def element_loads(rk, c, m_el, r_hat, vz_factor, q_de, q_dde, q_vf, eta, deta, ddeta, f, wc, g,
-                  induced, with_tip_loss, alpha_mode, inertia_mode, max_iterations):
-    """Induction solve and forces of one element-step (Eqs. 3-13..3-18, 3-22, 3.2.3).
+def element_lanes(r: ti.template(), chord: ti.template(), pair, k0, n_span, vz_factor, q_de, q_vf, span, n_wing):
+    """Flow of the LANES span elements k0, k0+1, ... of one pair (wing frame, Eq. 3-12): v_y, v_z
+    (v_z x vz_factor, Eq. 3-44), r_hat, solidity sigma (Eq. 3-42) and which lanes hold an element."""
+    v_y = ti.Vector([0.0] * LANES)
+    v_z = ti.Vector([0.0] * LANES)
+    r_hat = ti.Vector([0.5] * LANES)
+    sigma = ti.Vector([0.0] * LANES)
+    valid = ti.Vector([0] * LANES)
+    for l in ti.static(range(LANES)):
+        k = k0 + l
+        if k < n_span:
+            rk = r[pair, k]
+            Vw = rk * q_de + q_vf
+            v_y[l] = Vw[1]
+            v_z[l] = Vw[2] * vz_factor[l]  # Eq. 3-44: the hindwing sees v_z (1 + a_f)
+            r_hat[l] = rk / span
+            sigma[l] = n_wing * chord[pair, k] / (2.0 * PI * rk)  # Eq. 3-42
+            valid[l] = 1
+    return v_y, v_z, r_hat, sigma, valid
+
+
+@ti.func
+def element_loads(rk, c, m_el, v_y, v_z, a, ap, q_de, q_dde, c_eta, s_eta, eta, deta, ddeta, f, wc, g,
+                  alpha_mode, inertia_mode):
+    """Forces of one element-step with its induction factors a, a' (Eqs. 3-13..3-18, 3-22).
 
     Returns the aerodynamic and inertial forces per element (wing frame, x dr), the pitching
-    torque (x dr), the induction factors and counters, |w| and the flow (u, v, w_y, w_z), from
-    which the histories take alpha and psi (computed only where they are recorded)."""
-    rho, n_wing = g[C_RHO], g[C_NWING]
+    torque (x dr), |w| and the flow (u, v, w_y, w_z), from which the histories take alpha and psi
+    (computed only where they are recorded)."""
+    rho = g[C_RHO]
     C_t, cd0, cd90, C_r = wc[W_CT], wc[W_CD0], wc[W_CD90], wc[W_CR]
     b_t, dr = wc[W_THICK], wc[W_DR]
-    c_eta, s_eta = ti.cos(eta), ti.sin(eta)
-    Vw = rk * q_de + q_vf
-    v_y = Vw[1]
-    v_z = Vw[2] * vz_factor  # Eq. 3-44: the hindwing sees v_z (1 + a_f)
-    a, ap = 0.0, 0.0
-    it, conv, lim, deg, sw = 0, 1, 0, 0, 0
-    if induced == 1:
-        sigma = n_wing * c / (2.0 * PI * rk)  # Eq. 3-42
-        a, ap, it, conv, lim, deg, sw = solve_induction(
-            v_y, v_z, c_eta, s_eta, eta, r_hat, sigma, C_t, cd0, cd90, n_wing, g[C_TOL], g[C_FLOOR],
-            g[C_A0], g[C_ALIM], max_iterations, with_tip_loss, alpha_mode)
-    w_y = v_y * (1.0 - ap)
+    w_y = v_y * (1.0 - ap)  # Eq. 3-29
     w_z = v_z * (1.0 + a)
     u = c_eta * w_y - s_eta * w_z  # blade frame, V_eta = R_eta V_phi
     v = s_eta * w_y + c_eta * w_z
@@ -414,7 +447,7 @@ def element_loads(rk, c, m_el, r_hat, vz_factor, q_de, q_dde, q_vf, eta, deta, d
         Fi_y = m_el * v_f * deta
         Fi_z = -m_el * u_f * deta
         F_iner = ti.Vector([0.0, c_eta * Fi_y + s_eta * Fi_z, -s_eta * Fi_y + c_eta * Fi_z]) * dr
-    return F_aero, F_iner, torque, a, ap, it, conv, lim, deg, sw, speed, ti.Vector([u, v, w_y, w_z])
+    return F_aero, F_iner, torque, speed, ti.Vector([u, v, w_y, w_z])
 
 
 @ti.func
@@ -448,6 +481,47 @@ def pair_step_results(prm, i, n_time, frame, psign, derivatives, pairing, F_aero
     thrust = n_wing * direction * (Fe_aero[1] + Fe_iner[1]) / weight
     return (lift, thrust, P_aero / g[C_BODY_MASS], P_iner / g[C_BODY_MASS], n_wing * Fe_aero[2],
             n_wing * ti.abs(Fe_aero[1]), wc[W_R2] * de.norm(), e_hat, ti.Vector([phi, theta, eta]))
+
+
+@ti.func
+def pair_span_block(r: ti.template(), chord: ti.template(), mass_per_span: ti.template(), history: ti.template(),
+                    pair, k0, n_span, i, vz_factor, q_de, q_dde, q_vf, eta, deta, ddeta, f, wc, g, induced,
+                    with_tip_loss, alpha_mode, inertia_mode, max_iterations, record, k75, F_aero, G_aero, F_iner,
+                    G_iner, torque, counts):
+    """Span elements k0 .. k0 + LANES - 1 of one pair at step i: induction solve (all lanes
+    together), element forces, added to the pair's span sums in increasing k. Also returns the
+    lanes' axial induction, which the hindwing takes (Eq. 3-44)."""
+    n_wing = g[C_NWING]
+    v_y, v_z, r_hat, sigma, valid = element_lanes(r, chord, pair, k0, n_span, vz_factor, q_de, q_vf, wc[W_SPAN],
+                                                  n_wing)
+    c_eta, s_eta = ti.cos(eta), ti.sin(eta)
+    a = ti.Vector([0.0] * LANES)
+    ap = ti.Vector([0.0] * LANES)
+    it = ti.Vector([0] * LANES)
+    conv = ti.Vector([1] * LANES)
+    lim = ti.Vector([0] * LANES)
+    deg = ti.Vector([0] * LANES)
+    sw = ti.Vector([0] * LANES)
+    if induced == 1:
+        a, ap, it, conv, lim, deg, sw = solve_induction(
+            v_y, v_z, valid, c_eta, s_eta, eta, r_hat, sigma, wc[W_CT], wc[W_CD0], wc[W_CD90], n_wing, g[C_TOL],
+            g[C_FLOOR], g[C_A0], g[C_ALIM], max_iterations, with_tip_loss, alpha_mode)
+    for l in ti.static(range(LANES)):
+        k = k0 + l
+        if k < n_span:
+            rk = r[pair, k]
+            Fa, Fi, tq, speed, flow = element_loads(rk, chord[pair, k], mass_per_span[pair, k], v_y[l], v_z[l],
+                                                    a[l], ap[l], q_de, q_dde, c_eta, s_eta, eta, deta, ddeta, f,
+                                                    wc, g, alpha_mode, inertia_mode)
+            F_aero += Fa
+            G_aero += rk * Fa
+            F_iner += Fi
+            G_iner += rk * Fi
+            torque += tq
+            counts = count_element(counts, it[l], conv[l], lim[l], deg[l], sw[l])
+            if record and k == k75:
+                record_element(history, i, pair * HIST_STRIDE, flow, eta, alpha_mode, speed, a[l], ap[l])
+    return F_aero, G_aero, F_iner, G_iner, torque, counts, a
 
 
 @ti.func
@@ -519,43 +593,28 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
         if n_pairs == 2:
             qd1, qdd1, qv1, eta1, deta1, ddeta1 = pair_flow_state(prm1, i, n_time, frame, psign, derivatives,
                                                                   g[C_SPEED], direction)
-        # --- span integrals, accumulated in registers (wing frame), per pair
+        # --- span integrals, accumulated in registers (wing frame), per pair; LANES elements at a time
         zero = ti.Vector([0.0, 0.0, 0.0])
         F_aero0, G_aero0, F_iner0, G_iner0 = zero, zero, zero, zero
         F_aero1, G_aero1, F_iner1, G_iner1 = zero, zero, zero, zero
         torque0, torque1 = 0.0, 0.0
         counts = ti.Vector([0, 0, 0, 0, 0, 0])
         record = opts[O_HISTORY] == 1 and p == 0
-        for k in range(n_span):
-            rk = r[0, k]
-            Fa, Fi, tq, a, ap, it, conv, lim, deg, sw, speed, flow = element_loads(
-                rk, chord[0, k], mass_per_span[0, k], rk / wc0[W_SPAN], 1.0, qd0, qdd0, qv0, eta0, deta0,
-                ddeta0, prm0[0], wc0, g, induced, with_tip_loss, alpha_mode, inertia_mode, max_iterations)
-            F_aero0 += Fa
-            G_aero0 += rk * Fa
-            F_iner0 += Fi
-            G_iner0 += rk * Fi
-            torque0 += tq
-            counts = count_element(counts, it, conv, lim, deg, sw)
-            if record and k == opts[O_K75]:
-                record_element(history, i, 0, flow, eta0, alpha_mode, speed, a, ap)
+        ones = ti.Vector([1.0] * LANES)
+        for kb in range((n_span + LANES - 1) // LANES):
+            k0 = kb * LANES
+            F_aero0, G_aero0, F_iner0, G_iner0, torque0, counts, a_fore = pair_span_block(
+                r, chord, mass_per_span, history, 0, k0, n_span, i, ones, qd0, qdd0, qv0, eta0, deta0, ddeta0,
+                prm0[0], wc0, g, induced, with_tip_loss, alpha_mode, inertia_mode, max_iterations, record,
+                opts[O_K75], F_aero0, G_aero0, F_iner0, G_iner0, torque0, counts)
             if n_pairs == 2:
-                vz_factor = 1.0
+                vz_factor = ones
                 if opts[O_COUPLING] == 1:
-                    vz_factor = 1.0 + a  # forewing's axial induction at the same r/R (Eq. 3-44)
-                rk1 = r[1, k]
-                Fa, Fi, tq, a, ap, it, conv, lim, deg, sw, speed, flow = element_loads(
-                    rk1, chord[1, k], mass_per_span[1, k], rk1 / wc1[W_SPAN], vz_factor, qd1, qdd1, qv1, eta1,
-                    deta1, ddeta1, prm1[0], wc1, g, induced, with_tip_loss, alpha_mode, inertia_mode,
-                    max_iterations)
-                F_aero1 += Fa
-                G_aero1 += rk1 * Fa
-                F_iner1 += Fi
-                G_iner1 += rk1 * Fi
-                torque1 += tq
-                counts = count_element(counts, it, conv, lim, deg, sw)
-                if record and k == opts[O_K75]:
-                    record_element(history, i, HIST_STRIDE, flow, eta1, alpha_mode, speed, a, ap)
+                    vz_factor = ones + a_fore  # forewing's axial induction at the same r/R (Eq. 3-44)
+                F_aero1, G_aero1, F_iner1, G_iner1, torque1, counts, a_hind = pair_span_block(
+                    r, chord, mass_per_span, history, 1, k0, n_span, i, vz_factor, qd1, qdd1, qv1, eta1, deta1,
+                    ddeta1, prm1[0], wc1, g, induced, with_tip_loss, alpha_mode, inertia_mode, max_iterations,
+                    record, opts[O_K75], F_aero1, G_aero1, F_iner1, G_iner1, torque1, counts)
         # --- per pair: back to the stroke plane and earth; moments and power
         record_step(steps, history, p, i, 0, pair_step_results(
             prm0, i, n_time, frame, psign, derivatives, pairing, F_aero0, G_aero0, F_iner0, G_iner0, torque0,

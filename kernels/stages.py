@@ -4,9 +4,9 @@ same `ti.func`s, so the cost of a stage is the difference between consecutive pr
 They write one checksum per (particle, step), so the compiler cannot drop the work."""
 import taichi as ti
 
-from .bemt import (C_A0, C_ALIM, C_FLOOR, C_NWING, C_SPEED, C_TOL, O_ALPHA, O_DERIV, O_DIRECTION, O_FRAME,
-                   O_MAXIT, O_PITCHSIGN, O_TIPLOSS, PI, W_CD0, W_CD90, W_CT, W_SPAN, pair_flow_state,
-                   solve_induction, step_kinematics)
+from .bemt import (C_A0, C_ALIM, C_FLOOR, C_NWING, C_SPEED, C_TOL, LANES, O_ALPHA, O_DERIV, O_DIRECTION,
+                   O_FRAME, O_MAXIT, O_PITCHSIGN, O_TIPLOSS, W_CD0, W_CD90, W_CT, W_SPAN, element_lanes,
+                   pair_flow_state, solve_induction, step_kinematics)
 
 
 @ti.kernel
@@ -41,12 +41,13 @@ def kinematics_and_induction(params: ti.types.ndarray(), r: ti.types.ndarray(), 
             prm, i, n_time, opts[O_FRAME], 1.0 * opts[O_PITCHSIGN], opts[O_DERIV], consts[C_SPEED], direction)
         c_eta, s_eta = ti.cos(eta), ti.sin(eta)
         acc = 0.0
-        for k in range(n_span):
-            Vw = r[0, k] * q_de + q_vf
-            sigma = consts[C_NWING] * chord[0, k] / (2.0 * PI * r[0, k])
+        ones = ti.Vector([1.0] * LANES)
+        for kb in range((n_span + LANES - 1) // LANES):
+            v_y, v_z, r_hat, sigma, valid = element_lanes(r, chord, 0, kb * LANES, n_span, ones, q_de, q_vf,
+                                                          wing_consts[0, W_SPAN], consts[C_NWING])
             a, ap, it, conv, lim, deg, sw = solve_induction(
-                Vw[1], Vw[2], c_eta, s_eta, eta, r[0, k] / wing_consts[0, W_SPAN], sigma, wing_consts[0, W_CT],
-                wing_consts[0, W_CD0], wing_consts[0, W_CD90], consts[C_NWING], consts[C_TOL], consts[C_FLOOR],
-                consts[C_A0], consts[C_ALIM], opts[O_MAXIT], opts[O_TIPLOSS], opts[O_ALPHA])
-            acc += a + ap
+                v_y, v_z, valid, c_eta, s_eta, eta, r_hat, sigma, wing_consts[0, W_CT], wing_consts[0, W_CD0],
+                wing_consts[0, W_CD90], consts[C_NWING], consts[C_TOL], consts[C_FLOOR], consts[C_A0],
+                consts[C_ALIM], opts[O_MAXIT], opts[O_TIPLOSS], opts[O_ALPHA])
+            acc += (a + ap).sum()
         out[p, i] = acc
