@@ -123,6 +123,8 @@ def run(n_particles=140, n_span=100, n_time=1000, repeats=5, ref_particles=4, re
     n_ref = min(ref_particles, n_particles)
     rp = params[:n_ref]
     t_ref_on = _median_time(lambda: reference.evaluate(rp, insect, flight, opts, res), ref_repeats)
+    t_plain_on = _median_time(lambda: reference.evaluate(rp, insect, flight, opts, res, early_exit=False),
+                              ref_repeats)
     t_ref_off = _median_time(lambda: reference.evaluate(rp, insect, flight, off, res), ref_repeats)
     t_ref_kin = _median_time(lambda: reference_kinematics(rp, n_time, opts), ref_repeats)
     ref_steps = np.ones((n_ref, n_time))
@@ -140,19 +142,21 @@ def run(n_particles=140, n_span=100, n_time=1000, repeats=5, ref_particles=4, re
         "reductions": n_time * 7 * 3,
     }
     flops["whole"] = sum(flops.values())
-    stage_times = {  # seconds for the whole batch
-        "kinematics": (t_kin, t_ref_kin),
-        "induction": (max(t_kin_ind - t_kin, 0.0), max(t_ref_on - t_ref_off, 0.0)),
-        "forces+moments": (max(t_fused_off - t_kin - t_red, 0.0), max(t_ref_off - t_ref_kin - t_ref_red, 0.0)),
-        "reductions": (t_red, t_ref_red),
-        "whole": (t_whole, t_ref_on),
+    stage_times = {  # seconds for the whole batch: engine, reference, plain reference
+        "kinematics": (t_kin, t_ref_kin, t_ref_kin),
+        "induction": (max(t_kin_ind - t_kin, 0.0), max(t_ref_on - t_ref_off, 0.0), max(t_plain_on - t_ref_off, 0.0)),
+        "forces+moments": (max(t_fused_off - t_kin - t_red, 0.0), max(t_ref_off - t_ref_kin - t_ref_red, 0.0),
+                           max(t_ref_off - t_ref_kin - t_ref_red, 0.0)),
+        "reductions": (t_red, t_ref_red, t_ref_red),
+        "whole": (t_whole, t_ref_on, t_plain_on),
     }
     threads_used = threads or os.cpu_count()
     cpu, peak, per_cycle = cpu_peak_gflops(threads_used)
     rows = []
-    for stage, (t_eng, t_ref) in stage_times.items():
+    for stage, (t_eng, t_ref, t_plain) in stage_times.items():
         per_eval_eng = t_eng / n_particles
         per_eval_ref = t_ref / n_ref
+        per_eval_plain = t_plain / n_ref
         gflops = flops[stage] / per_eval_eng / 1e9 if per_eval_eng > 0 else None
         rows.append({
             "stage": stage,
@@ -163,6 +167,10 @@ def run(n_particles=140, n_span=100, n_time=1000, repeats=5, ref_particles=4, re
             "reference_median_s": t_ref,
             "reference_evaluations_per_s": 1.0 / per_eval_ref if per_eval_ref > 0 else None,
             "ratio_to_reference": per_eval_ref / per_eval_eng if per_eval_eng > 0 and per_eval_ref > 0 else None,
+            "plain_reference_median_s": t_plain,
+            "plain_reference_evaluations_per_s": 1.0 / per_eval_plain if per_eval_plain > 0 else None,
+            "ratio_to_plain_reference": (per_eval_plain / per_eval_eng
+                                         if per_eval_eng > 0 and per_eval_plain > 0 else None),
             "gflops": gflops,
             "percent_of_peak": 100.0 * gflops / peak if gflops and peak else None,
         })
@@ -200,14 +208,17 @@ def format_table(result) -> str:
             f"element-step {result['induction_sweeps_per_element_step']:.2f} | engine vs reference "
             f"max rel. difference {result['engine_vs_reference_max_relative_difference']:.1e}\n")
     cols = f"{'stage':<15} {'batch (PxTxS)':<17} {'median s':>9} {'eval/s':>9} {'ref eval/s':>10} " \
-           f"{'ratio':>8} {'GFLOP/s':>8} {'% peak':>7}"
-    lines = [head + cols]
+           f"{'ratio':>8} {'plain eval/s':>12} {'ratio':>7} {'GFLOP/s':>8} {'% peak':>7}"
+    lines = [head + "ref = the NumPy reference (per-element early exit by compaction); plain = the same "
+             "reference without early exit (every sweep on all element-steps, a mask keeps the stopped ones)\n"
+             + cols]
     for r in result["rows"]:
         def f(x, fmt):
             return format(x, fmt) if x is not None else "-"
         lines.append(f"{r['stage']:<15} {r['batch']:<17} {f(r['median_s'], '9.4f')} "
                      f"{f(r['evaluations_per_s'], '9.1f')} {f(r['reference_evaluations_per_s'], '10.2f')} "
-                     f"{f(r['ratio_to_reference'], '8.1f')} {f(r['gflops'], '8.2f')} {f(r['percent_of_peak'], '7.1f')}")
+                     f"{f(r['ratio_to_reference'], '8.1f')} {f(r['plain_reference_evaluations_per_s'], '12.2f')} "
+                     f"{f(r['ratio_to_plain_reference'], '7.1f')} {f(r['gflops'], '8.2f')} {f(r['percent_of_peak'], '7.1f')}")
     return "\n".join(lines)
 
 

@@ -349,12 +349,17 @@ def _blade_flow(wy, wz, ceta, seta, eta, aoa):
     return u, v, alpha
 
 
-def _induction(vy, vz, ceta, seta, eta, r_hat, sigma, C_t, wing: Wing, options: ModelOptions):
+def _induction(vy, vz, ceta, seta, eta, r_hat, sigma, C_t, wing: Wing, options: ModelOptions, early_exit=True):
     """Fixed-point solve for a, a' per element-step (§6).
 
     All inputs are flat arrays of the same length (one entry per element-step). Every element-step
     iterates until its own stopping test passes (a mask freezes the converged ones, which is the
     same as a per-element early exit). Returns a, a', iterations, not_converged, limited, degenerate.
+
+    early_exit=True computes each sweep on the still-active element-steps only (compacted);
+    early_exit=False is the plain vectorised form: every sweep is computed on all element-steps and
+    the stopped ones are kept by a mask, until none is active. Both give the same numbers; only the
+    work differs (the bench reports both as baselines).
     """
     st = options.induction
     n = vy.size
@@ -368,10 +373,11 @@ def _induction(vy, vz, ceta, seta, eta, r_hat, sigma, C_t, wing: Wing, options: 
     cd0, cd90 = wing.drag_coefficient_0, wing.drag_coefficient_90
     a_max = float(st.limit)
 
+    everything = slice(None)
     for j in range(1, int(st.max_iterations) + 1):
-        idx = np.flatnonzero(active)
-        if idx.size == 0:
+        if not active.any():
             break
+        idx = np.flatnonzero(active) if early_exit else everything
         a_o, ap_o = a[idx], ap[idx]
         vy_i, vz_i = vy[idx], vz[idx]
         wy = vy_i * (1.0 - ap_o)  # Eq. 3-29
@@ -412,11 +418,20 @@ def _induction(vy, vz, ceta, seta, eta, r_hat, sigma, C_t, wing: Wing, options: 
         )  # stopping test relative to the old value with a floor (§6 step 9)
         conv = conv | deg
 
-        a[idx], ap[idx] = a_new, ap_new
-        iterations[idx] = j
-        limited[idx] = lim
-        degenerate[idx] = deg
-        active[idx[conv]] = False
+        if early_exit:
+            a[idx], ap[idx] = a_new, ap_new
+            iterations[idx] = j
+            limited[idx] = lim
+            degenerate[idx] = deg
+            active[idx[conv]] = False
+        else:  # plain: keep the stopped element-steps as they were
+            keep = ~active
+            a[:] = np.where(keep, a, a_new)
+            ap[:] = np.where(keep, ap, ap_new)
+            iterations[:] = np.where(keep, iterations, j)
+            limited[:] = np.where(keep, limited, lim)
+            degenerate[:] = np.where(keep, degenerate, deg)
+            active &= ~conv
 
     return a, ap, iterations, active, limited, degenerate
 
@@ -445,7 +460,7 @@ _PARAMETER_SYMBOLS = ("f", "beta", "phi_m", "theta_m", "eta_m", "phi_0", "theta_
 
 
 def evaluate(params, insect: Insect, flight: FlightCondition, options: ModelOptions, resolution: Resolution, histories=False,
-             diagnostics=False) -> dict:
+             diagnostics=False, early_exit=True) -> dict:
     """Cycle-averaged performance of P kinematic parameter sets (docs/MODEL.md).
 
     params: (P, 14) array for one wing pair, or (P, 28) for tandem wings (forewing columns 0..13,
@@ -456,6 +471,8 @@ def evaluate(params, insect: Insect, flight: FlightCondition, options: ModelOpti
     forewing, the L/W, T/W and power histories are totals over the pairs), and PAIR_HISTORY_KEYS,
     shape (P, n_t, n_pairs) ("tip_path_by_pair": (P, n_t, n_pairs, 3)).
     With diagnostics=True also "power_aero_work_rate_t" (P, n_t), summed over the pairs.
+    early_exit=False solves the induced flow in the plain vectorised form (see _induction): same
+    numbers, more work; for the bench's baseline.
     """
     params = np.atleast_2d(np.asarray(params, dtype=np.float64))
     wings = insect.pairs
@@ -488,6 +505,7 @@ def evaluate(params, insect: Insect, flight: FlightCondition, options: ModelOpti
         n_s=n_s,
         n_t=n_t,
         diagnostics=diagnostics,
+        early_exit=early_exit,
     )
 
     # --- forewing (or the only pair): §2-§11 as for a single wing (Eq. 3-43 is Eq. 3-29)
@@ -585,7 +603,7 @@ def evaluate(params, insect: Insect, flight: FlightCondition, options: ModelOpti
 
 
 def _evaluate_pair(params14, wing: Wing, *, m_insect, V, rho, d_hat, s_eta, options: ModelOptions, n_s, n_t,
-                   vz_factor=None, diagnostics=False) -> dict:
+                   vz_factor=None, diagnostics=False, early_exit=True) -> dict:
     """One wing pair, §2-§11: params14 (P, 14) in SI, wing geometry and coefficients of this pair.
 
     vz_factor: None, or (P, n_t, n_s) multiplying the wing-frame normal velocity v_z before the
@@ -666,7 +684,7 @@ def _evaluate_pair(params14, wing: Wing, *, m_insect, V, rho, d_hat, s_eta, opti
         sigma3 = np.broadcast_to(sigma[None, None, :], shape)
         a_f, ap_f, iters, not_conv, lim, deg = _induction(
             vy.ravel(), vz.ravel(), ceta.ravel(), seta.ravel(), eta3.ravel(), r_hat3.ravel(),
-            sigma3.ravel(), C_t, wing, options,
+            sigma3.ravel(), C_t, wing, options, early_exit,
         )
         a_ind = a_f.reshape(shape)
         ap_ind = ap_f.reshape(shape)

@@ -132,3 +132,39 @@ def test_dragonfly_real_wings_agree(engine):
         ours = engine.evaluate(params, insect, flight, model.ModelOptions(), GRID)
         ref = reference.evaluate(params, insect, flight, model.ModelOptions(), GRID)
         assert_agree(ours, ref, keys=KEYS + reference.PAIR_OUTPUT_KEYS, where=f"dragonfly real V={speed}")
+
+
+@pytest.mark.parametrize("n_span", [1, 3, 5, 13])
+def test_span_counts_that_do_not_fill_the_lanes(engine, n_span):
+    """The induction solve takes bemt.LANES elements at a time; a last, partly filled block (and a
+    wing of fewer elements than lanes) must give the reference's numbers, single and tandem."""
+    from conftest import DRAGONFLY, random_dragonfly_kinematics
+    from taichi_flap.kernels import bemt
+
+    assert n_span % bemt.LANES != 0  # the cases this test exists for
+    grid = model.Resolution(span_elements=n_span, time_steps=48)
+    rng = np.random.default_rng(n_span)
+    flight = model.FlightCondition(speed=1.0)
+    single = random_kinematics(rng, 4)
+    assert_agree(engine.evaluate(single, HAWKMOTH, flight, model.ModelOptions(), grid),
+                 reference.evaluate(single, HAWKMOTH, flight, model.ModelOptions(), grid), where=f"n_span={n_span}")
+    tandem = random_dragonfly_kinematics(rng, 3)
+    assert_agree(engine.evaluate(tandem, DRAGONFLY, flight, model.ModelOptions(), grid),
+                 reference.evaluate(tandem, DRAGONFLY, flight, model.ModelOptions(), grid),
+                 keys=KEYS + reference.PAIR_OUTPUT_KEYS, where=f"tandem n_span={n_span}")
+
+
+def test_plain_reference_gives_the_same_numbers():
+    """The bench's second baseline (no early exit: every sweep on all element-steps, a mask keeps
+    the stopped ones) must be the same model: identical numbers, only more work. Exact equality,
+    because each element-step sees the same operations in the same order."""
+    from conftest import DRAGONFLY, random_dragonfly_kinematics
+
+    rng = np.random.default_rng(3)
+    flight = model.FlightCondition(speed=0.0)
+    for insect, params in ((HAWKMOTH, random_kinematics(rng, 3)), (DRAGONFLY, random_dragonfly_kinematics(rng, 2))):
+        compacted = reference.evaluate(params, insect, flight, model.ModelOptions(), GRID)
+        plain = reference.evaluate(params, insect, flight, model.ModelOptions(), GRID, early_exit=False)
+        assert np.mean(compacted["induction_mean_iterations"]) > 2  # the iteration did run
+        for k in KEYS:
+            np.testing.assert_array_equal(plain[k], compacted[k], err_msg=k)
