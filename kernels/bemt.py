@@ -485,16 +485,15 @@ def pair_step_results(prm, i, n_time, frame, psign, derivatives, pairing, F_aero
 
 @ti.func
 def pair_span_block(r: ti.template(), chord: ti.template(), mass_per_span: ti.template(), history: ti.template(),
-                    pair, k0, n_span, i, vz_factor, q_de, q_dde, q_vf, eta, deta, ddeta, f, wc, g, induced,
-                    with_tip_loss, alpha_mode, inertia_mode, max_iterations, record, k75, F_aero, G_aero, F_iner,
-                    G_iner, torque, counts):
+                    pair, k0, n_span, i, vz_factor, q_de, q_dde, q_vf, eta, c_eta, s_eta, deta, ddeta, f, wc, g,
+                    induced, with_tip_loss, alpha_mode, inertia_mode, max_iterations, record, k75, F_aero, G_aero,
+                    F_iner, G_iner, torque, counts):
     """Span elements k0 .. k0 + LANES - 1 of one pair at step i: induction solve (all lanes
     together), element forces, added to the pair's span sums in increasing k. Also returns the
     lanes' axial induction, which the hindwing takes (Eq. 3-44)."""
     n_wing = g[C_NWING]
     v_y, v_z, r_hat, sigma, valid = element_lanes(r, chord, pair, k0, n_span, vz_factor, q_de, q_vf, wc[W_SPAN],
                                                   n_wing)
-    c_eta, s_eta = ti.cos(eta), ti.sin(eta)
     a = ti.Vector([0.0] * LANES)
     ap = ti.Vector([0.0] * LANES)
     it = ti.Vector([0] * LANES)
@@ -601,20 +600,21 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
         counts = ti.Vector([0, 0, 0, 0, 0, 0])
         record = opts[O_HISTORY] == 1 and p == 0
         ones = ti.Vector([1.0] * LANES)
+        c_eta0, s_eta0, c_eta1, s_eta1 = ti.cos(eta0), ti.sin(eta0), ti.cos(eta1), ti.sin(eta1)
         for kb in range((n_span + LANES - 1) // LANES):
             k0 = kb * LANES
             F_aero0, G_aero0, F_iner0, G_iner0, torque0, counts, a_fore = pair_span_block(
-                r, chord, mass_per_span, history, 0, k0, n_span, i, ones, qd0, qdd0, qv0, eta0, deta0, ddeta0,
-                prm0[0], wc0, g, induced, with_tip_loss, alpha_mode, inertia_mode, max_iterations, record,
+                r, chord, mass_per_span, history, 0, k0, n_span, i, ones, qd0, qdd0, qv0, eta0, c_eta0, s_eta0, deta0,
+                ddeta0, prm0[0], wc0, g, induced, with_tip_loss, alpha_mode, inertia_mode, max_iterations, record,
                 opts[O_K75], F_aero0, G_aero0, F_iner0, G_iner0, torque0, counts)
             if n_pairs == 2:
                 vz_factor = ones
                 if opts[O_COUPLING] == 1:
                     vz_factor = ones + a_fore  # forewing's axial induction at the same r/R (Eq. 3-44)
                 F_aero1, G_aero1, F_iner1, G_iner1, torque1, counts, a_hind = pair_span_block(
-                    r, chord, mass_per_span, history, 1, k0, n_span, i, vz_factor, qd1, qdd1, qv1, eta1, deta1,
-                    ddeta1, prm1[0], wc1, g, induced, with_tip_loss, alpha_mode, inertia_mode, max_iterations,
-                    record, opts[O_K75], F_aero1, G_aero1, F_iner1, G_iner1, torque1, counts)
+                    r, chord, mass_per_span, history, 1, k0, n_span, i, vz_factor, qd1, qdd1, qv1, eta1, c_eta1,
+                    s_eta1, deta1, ddeta1, prm1[0], wc1, g, induced, with_tip_loss, alpha_mode, inertia_mode,
+                    max_iterations, record, opts[O_K75], F_aero1, G_aero1, F_iner1, G_iner1, torque1, counts)
         # --- per pair: back to the stroke plane and earth; moments and power
         record_step(steps, history, p, i, 0, pair_step_results(
             prm0, i, n_time, frame, psign, derivatives, pairing, F_aero0, G_aero0, F_iner0, G_iner0, torque0,
