@@ -181,7 +181,12 @@ def tip_loss(r_hat, sin_psi, cos_psi, n_wing):
         r_hat * ti.abs(sin_psi))
     F_m = 1.0  # for x > 40, exp(-x) < 5e-18 and F_m rounds to 1 (saves exp and acos)
     if x < 40.0:
-        F_m = 2.0 / PI * ti.acos(ti.exp(-x))
+        y = ti.exp(-x)
+        if y < 0.02:  # acos y = pi/2 - asin y, Taylor series; next term 35/1152 y^9 < 2e-17 (saves acos)
+            y2 = y * y
+            F_m = 1.0 - 2.0 / PI * y * (1.0 + y2 * (1.0 / 6.0 + y2 * (3.0 / 40.0 + y2 * (5.0 / 112.0))))
+        else:
+            F_m = 2.0 / PI * ti.acos(y)
     return F_m
 
 

@@ -168,3 +168,33 @@ def test_plain_reference_gives_the_same_numbers():
         assert np.mean(compacted["induction_mean_iterations"]) > 2  # the iteration did run
         for k in KEYS:
             np.testing.assert_array_equal(plain[k], compacted[k], err_msg=k)
+
+
+def test_tip_loss_shortcuts_are_round_off(engine):
+    """Eq. 3-37 in the kernel takes two shortcuts: F = 1 for x > 40 and, for exp(-x) < 0.02, the
+    Taylor series of acos instead of acos. Where they apply (x > 3.9) F must equal
+    (2/pi) acos(exp(-x)) to 4e-16 absolute (a few ulp of F <= 1; the series' truncation error is
+    below 2e-17). Below, the kernel calls acos like NumPy; there 1-ulp differences in x and exp(-x)
+    grow by 1/sqrt(2x) near x = 0 (acos at 1), so the check is 1e-13 relative."""
+    import taichi as ti
+    from taichi_flap.kernels import bemt
+
+    @ti.kernel
+    def tip_loss_of(r_hat: ti.types.ndarray(), sin_psi: ti.types.ndarray(), out: ti.types.ndarray()):
+        for j in range(out.shape[0]):
+            s = sin_psi[j]
+            out[j] = bemt.tip_loss(r_hat[j], s, ti.sqrt(1.0 - s * s), 2.0)
+
+    rng = np.random.default_rng(37)
+    r_hat = rng.uniform(0.05, 0.999, 4000)
+    sin_psi = rng.uniform(1e-4, 1.0, 4000)
+    x = (1.0 - r_hat) * np.sqrt(1.0 - sin_psi**2 + r_hat**2 * sin_psi**2) / (r_hat * sin_psi)
+    keep = (x > 1e-3) & (x < 45.0)
+    r_hat, sin_psi, x = r_hat[keep], sin_psi[keep], x[keep]
+    assert (x < 3.9).sum() > 100 and ((x > 3.9) & (x < 40)).sum() > 100 and (x > 40).sum() > 10
+    out = np.zeros_like(x)
+    tip_loss_of(r_hat, sin_psi, out)
+    exact = 2.0 / np.pi * np.arccos(np.exp(-x))
+    short = x > 3.9
+    np.testing.assert_allclose(out[short], exact[short], rtol=0, atol=4e-16)
+    np.testing.assert_allclose(out[~short], exact[~short], rtol=1e-13, atol=0)
