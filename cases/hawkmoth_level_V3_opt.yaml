@@ -3,7 +3,7 @@ description: >
   Hawk moth, level flight at 3 m/s: minimise P/W subject to L/W >= 1, T/W >= 0 (no body drag) and P/W <= 90 W/kg
   (thesis 3.4, 4.1). Bounds of Table 3-7 at V = 3 m/s; f and the weaving phase are fixed as in
   the table. The swarm searches on a 40 x 400 grid (L/W and P/W within 0.5 % of 100 x 1000 for
-  90 % of random kinematics, see docs/PERFORMANCE.md) and the optimum is re-evaluated on 100 x 1000.
+  90 % of random kinematics, see docs/MODEL.md section 13) and the optimum is re-evaluated on 100 x 1000.
   K is capped at 0.95 (Table 3-7: 1.00): as K -> 1 the weaving becomes a triangle wave whose
   reversal lasts less than one time step, the finite-difference inertial power is then not
   resolved (at K = 1 a hover search found P_iner = 15 W/kg where the motion needs ~60) and the
