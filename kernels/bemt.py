@@ -2,9 +2,9 @@
 and hindwing in tandem), for a whole swarm in one launch.
 
 Reads top-down: `ti.func` helpers (one formula each), then `evaluate_swarm`, parallel over
-(particle x time step) with the span elements and the induction solve in registers (fore- and
-hindwing element k are solved together, so the hindwing can take the forewing's axial induction at
-the same station, Eq. 3-44), then `reduce_cycle`, which averages each particle's time steps in a
+(particle x time step) with the span elements and the induction solve in registers, LANES
+elements at a time (forewing elements k..k+LANES-1, then the same hindwing elements, which take
+the forewing's axial induction at the same stations, Eq. 3-44), then `reduce_cycle`, which averages each particle's time steps in a
 fixed order (deterministic). A single wing pair is the same code with `n_pairs = 1`.
 The contract is docs/MODEL.md; equation numbers are those of the thesis.
 
