@@ -247,6 +247,12 @@ def induction_update(a, ap, v_y, v_z, s, c_eta, s_eta, eta, r_hat, sigma, C_t, c
 
 
 @ti.func
+def lanes(x):
+    """A LANES-vector with x in every lane (int or float, as x is)."""
+    return ti.Vector([x] * LANES)
+
+
+@ti.func
 def solve_induction(v_y, v_z, valid, c_eta, s_eta, eta, r_hat, sigma, C_t, cd0, cd90, n_wing, tol, floor,
                     a_start, a_max, max_iterations, with_tip_loss, alpha_mode):
     """Fixed-point iteration of 3.2.3 for LANES element-steps at once (one per lane).
@@ -262,18 +268,18 @@ def solve_induction(v_y, v_z, valid, c_eta, s_eta, eta, r_hat, sigma, C_t, cd0, 
     Exact shortcut: the update depends on (a, a') only, so once a state repeats bit for bit after
     two sweeps the iteration is a 2-cycle (the limiter ping-pong of NOTES) and the state after
     `max_iterations` sweeps is known from the parity; the result is identical to iterating on."""
-    s = ti.Vector([1.0] * LANES)
-    a = ti.Vector([a_start] * LANES)
-    ap = ti.Vector([a_start] * LANES)
-    a_old = ti.Vector([-1.0] * LANES)  # state one sweep before (a, ap)
-    ap_old = ti.Vector([-1.0] * LANES)
-    lim_last = ti.Vector([0] * LANES)
-    iterations = ti.Vector([0] * LANES)
-    converged = ti.Vector([0] * LANES)
-    limited = ti.Vector([0] * LANES)
-    degenerate = ti.Vector([0] * LANES)
-    sweeps = ti.Vector([0] * LANES)
-    active = ti.Vector([0] * LANES)
+    s = lanes(1.0)
+    a = lanes(a_start)
+    ap = lanes(a_start)
+    a_old = lanes(-1.0)  # state one sweep before (a, ap)
+    ap_old = lanes(-1.0)
+    lim_last = lanes(0)
+    iterations = lanes(0)
+    converged = lanes(0)
+    limited = lanes(0)
+    degenerate = lanes(0)
+    sweeps = lanes(0)
+    active = lanes(0)
     for l in ti.static(range(LANES)):
         if v_y[l] < 0.0:
             s[l] = -1.0
@@ -394,11 +400,11 @@ def pair_flow_state(prm, i, n_time, frame, psign, derivatives, speed, direction)
 def element_lanes(r: ti.template(), chord: ti.template(), pair, k0, n_span, vz_factor, q_de, q_vf, span, n_wing):
     """Flow of the LANES span elements k0, k0+1, ... of one pair (wing frame, Eq. 3-12): v_y, v_z
     (v_z x vz_factor, Eq. 3-44), r_hat, solidity sigma (Eq. 3-42) and which lanes hold an element."""
-    v_y = ti.Vector([0.0] * LANES)
-    v_z = ti.Vector([0.0] * LANES)
-    r_hat = ti.Vector([0.5] * LANES)
-    sigma = ti.Vector([0.0] * LANES)
-    valid = ti.Vector([0] * LANES)
+    v_y = lanes(0.0)
+    v_z = lanes(0.0)
+    r_hat = lanes(0.5)
+    sigma = lanes(0.0)
+    valid = lanes(0)
     for l in ti.static(range(LANES)):
         k = k0 + l
         if k < n_span:
@@ -499,13 +505,13 @@ def pair_span_block(r: ti.template(), chord: ti.template(), mass_per_span: ti.te
     n_wing = g[C_NWING]
     v_y, v_z, r_hat, sigma, valid = element_lanes(r, chord, pair, k0, n_span, vz_factor, q_de, q_vf, wc[W_SPAN],
                                                   n_wing)
-    a = ti.Vector([0.0] * LANES)
-    ap = ti.Vector([0.0] * LANES)
-    it = ti.Vector([0] * LANES)
-    conv = ti.Vector([1] * LANES)
-    lim = ti.Vector([0] * LANES)
-    deg = ti.Vector([0] * LANES)
-    sw = ti.Vector([0] * LANES)
+    a = lanes(0.0)
+    ap = lanes(0.0)
+    it = lanes(0)
+    conv = lanes(1)
+    lim = lanes(0)
+    deg = lanes(0)
+    sw = lanes(0)
     if induced == 1:
         a, ap, it, conv, lim, deg, sw = solve_induction(
             v_y, v_z, valid, c_eta, s_eta, eta, r_hat, sigma, wc[W_CT], wc[W_CD0], wc[W_CD90], n_wing, g[C_TOL],
@@ -604,7 +610,7 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
         torque0, torque1 = 0.0, 0.0
         counts = ti.Vector([0, 0, 0, 0, 0, 0])
         record = opts[O_HISTORY] == 1 and p == 0
-        ones = ti.Vector([1.0] * LANES)
+        ones = lanes(1.0)
         c_eta0, s_eta0, c_eta1, s_eta1 = ti.cos(eta0), ti.sin(eta0), ti.cos(eta1), ti.sin(eta1)
         for kb in range((n_span + LANES - 1) // LANES):
             k0 = kb * LANES

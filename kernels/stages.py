@@ -5,7 +5,7 @@ They write one checksum per (particle, step), so the compiler cannot drop the wo
 import taichi as ti
 
 from .bemt import (C_A0, C_ALIM, C_FLOOR, C_NWING, C_SPEED, C_TOL, LANES, O_ALPHA, O_DERIV, O_DIRECTION,
-                   O_FRAME, O_MAXIT, O_PITCHSIGN, O_TIPLOSS, W_CD0, W_CD90, W_CT, W_SPAN, element_lanes,
+                   O_FRAME, O_MAXIT, O_PITCHSIGN, O_TIPLOSS, W_CD0, W_CD90, W_CT, W_SPAN, element_lanes, lanes,
                    pair_flow_state, solve_induction, step_kinematics)
 
 
@@ -41,7 +41,7 @@ def kinematics_and_induction(params: ti.types.ndarray(), r: ti.types.ndarray(), 
             prm, i, n_time, opts[O_FRAME], 1.0 * opts[O_PITCHSIGN], opts[O_DERIV], consts[C_SPEED], direction)
         c_eta, s_eta = ti.cos(eta), ti.sin(eta)
         acc = 0.0
-        ones = ti.Vector([1.0] * LANES)
+        ones = lanes(1.0)
         for kb in range((n_span + LANES - 1) // LANES):
             v_y, v_z, r_hat, sigma, valid = element_lanes(r, chord, 0, kb * LANES, n_span, ones, q_de, q_vf,
                                                           wing_consts[0, W_SPAN], consts[C_NWING])
