@@ -8,7 +8,9 @@ Conditions are independent jobs run through a small executor interface, so that 
 - `LocalProcessExecutor`: local worker processes, each with its own Taichi runtime (one thread
   each, so that two workers use the two cores).
 An interrupted sweep resumes with `--resume DIR`: finished conditions are skipped and an
-interrupted one continues from its checkpoint.
+interrupted one continues from its checkpoint, in both cases only where the condition's folder
+belongs to the same case and settings (its run.json fingerprint); otherwise it is run again.
+Without `--resume` every condition is run afresh, whatever the folder holds.
 """
 from __future__ import annotations
 
@@ -42,14 +44,25 @@ class ConditionJob:
 
 
 def condition_case(case, key, value):
-    """The case with one sweep value applied (and the sweep itself removed)."""
+    """The case with one sweep value applied (and the sweep itself removed), also in its raw
+    mapping, so that a condition's fingerprint is that of the same single case: changing the other
+    values of the sweep does not invalidate a finished condition."""
     from .model import FlightCondition
 
+    raw = {k: (dict(v) if isinstance(v, dict) else v) for k, v in case.raw.items() if k != "sweep"}
     if key == "speed_m_s":
         case = replace(case, flight=FlightCondition(speed=value, air_density=case.flight.air_density))
+        raw.setdefault("flight", {})["speed_m_s"] = value
     else:
         case = replace(case, optimise=replace(case.optimise, available_power_W_per_kg=value))
-    return replace(case, sweep=(), name=f"{case.name}_{SWEEP_LABELS[key]}_{value:g}")
+        raw.setdefault("optimise", {})["available_power_W_per_kg"] = value
+    return replace(case, sweep=(), name=f"{case.name}_{SWEEP_LABELS[key]}_{value:g}", raw=raw)
+
+
+def _same_case(out_dir: Path, fingerprint: str) -> bool:
+    """Whether out_dir was written by a run of the case with this fingerprint."""
+    f = out_dir / "run.json"
+    return f.is_file() and read_json(f).get("fingerprint") == fingerprint
 
 
 def _finished(out_dir: Path) -> bool:
@@ -61,18 +74,24 @@ def _finished(out_dir: Path) -> bool:
 
 
 def run_condition(job: ConditionJob, engine=None, threads=None) -> dict:
-    """Optimise one condition (skipping it when its folder already holds a finished result)."""
+    """Optimise one condition. With job.resume, a folder that holds this condition's finished
+    result is taken as it is, and an interrupted one continues from its checkpoint."""
     from .case import load_case
     from .engine import Engine
-    from .optimisation import run_optimisation
+    from .optimisation import _fingerprint, run_optimisation
 
     out_dir = Path(job.out_dir)
-    if _finished(out_dir):
-        return read_json(out_dir / "summary.json")
     case = condition_case(load_case(job.case_path), job.key, job.value)
+    ours = job.resume and _same_case(out_dir, _fingerprint(case))
+    if ours and _finished(out_dir):
+        print(f"--- condition {job.label}: finished before, taken from {out_dir}", flush=True)
+        return read_json(out_dir / "summary.json")
     if engine is None:
         engine = Engine(arch=case.engine.arch, precision=case.engine.precision, threads=threads)
-    resume = (out_dir / "checkpoint.npz").is_file()
+    resume = ours and (out_dir / "checkpoint.npz").is_file()
+    if job.resume and not ours and out_dir.exists():
+        print(f"--- condition {job.label}: {out_dir} holds another case or settings; running it again",
+              flush=True)
     print(f"--- condition {job.label}" + (" (resuming)" if resume else ""), flush=True)
     return run_optimisation(case, out_dir, engine, resume=resume)
 

@@ -116,3 +116,35 @@ def test_sweep_runs_each_condition_and_resumes(tmp_path, executor, capsys):
         before = (out / "V_1.5" / "summary.json").stat().st_mtime_ns
         assert main([str(path), "--resume", str(out)]) == 0
         assert (out / "V_1.5" / "summary.json").stat().st_mtime_ns == before
+
+
+def test_sweep_reuses_a_finished_condition_only_when_resumed_and_unchanged(tmp_path, capsys):
+    """A finished condition is taken as it is only with --resume and only if its folder was written
+    by the same condition (fingerprint). Adding a value to the sweep keeps the finished ones; any
+    other change, or a run without --resume, computes them again."""
+    path = tiny(tmp_path, "dragonfly_level_sweep.yaml", iterations=2, particles=8,
+                sweep={"speed_m_s": [0.5, 1.5]})
+    out = tmp_path / "sweep"
+
+    def stamp(label):
+        return (out / label / "summary.json").stat().st_mtime_ns
+
+    assert main([str(path), "--out", str(out)]) == 0
+    first = stamp("V_1.5")
+    assert main([str(path), "--out", str(out)]) == 0  # no --resume: everything again
+    second = stamp("V_1.5")
+    assert second != first
+
+    data = yaml.safe_load(path.read_text())
+    data["sweep"] = {"speed_m_s": [0.5, 1.5, 1.0]}  # one more condition: the others stay
+    path.write_text(yaml.safe_dump(data))
+    assert main([str(path), "--resume", str(out)]) == 0
+    assert stamp("V_1.5") == second and (out / "V_1" / "summary.json").is_file()
+
+    data["optimise"]["particles"] = 10  # another setting: the finished conditions are stale
+    path.write_text(yaml.safe_dump(data))
+    capsys.readouterr()
+    assert main([str(path), "--resume", str(out)]) == 0
+    assert "holds another case or settings" in capsys.readouterr().out
+    assert stamp("V_1.5") != second
+    assert json.loads((out / "V_1.5" / "summary.json").read_text())["evaluations"] % 10 == 0
