@@ -4,8 +4,10 @@ and hindwing in tandem), for a whole swarm in one launch.
 Reads top-down: `ti.func` helpers (one formula each), then `evaluate_swarm`, parallel over
 (particle x time step) with the span elements and the induction solve in registers, LANES
 elements at a time (forewing elements k..k+LANES-1, then the same hindwing elements, which take
-the forewing's axial induction at the same stations, Eq. 3-44), then `reduce_cycle`, which averages each particle's time steps in a
-fixed order (deterministic). A single wing pair is the same code with `n_pairs = 1`.
+the forewing's axial induction at the same stations, Eq. 3-44), then `reduce_cycle`, which
+averages each particle's time steps in a fixed order (deterministic). A single wing pair is the
+same code with `n_pairs = 1` (a compile-time constant, so a single-pair run compiles no hindwing
+code).
 The contract is docs/MODEL.md; equation numbers are those of the thesis.
 
 Integer codes of the options (see OPTION_CODES in taichi_flap/engine.py) arrive in `opts`, the
@@ -575,10 +577,11 @@ def record_step(steps: ti.template(), history: ti.template(), p, i, pair, result
 def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.types.ndarray(),
                    mass_per_span: ti.types.ndarray(), n_time: ti.i32, wing_consts: ti.types.ndarray(),
                    consts: ti.types.ndarray(), opts: ti.types.ndarray(),
-                   steps: ti.types.ndarray(), history: ti.types.ndarray()):
+                   steps: ti.types.ndarray(), history: ti.types.ndarray(), n_pairs: ti.template()):
+    """n_pairs (1 or 2) is a compile-time constant: a single-pair run compiles no hindwing code
+    (half the compile time of the tandem kernel), and opts[O_NPAIRS] must equal it."""
     n_particles = params.shape[0]
     n_span = r.shape[1]
-    n_pairs = opts[O_NPAIRS]
     frame, derivatives, pairing = opts[O_FRAME], opts[O_DERIV], opts[O_PAIRING]
     induced, with_tip_loss, alpha_mode = opts[O_INDUCED], opts[O_TIPLOSS], opts[O_ALPHA]
     inertia_mode, max_iterations = opts[O_INERTIA], opts[O_MAXIT]
@@ -594,13 +597,13 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
         wc0 = ti.Vector([wing_consts[0, j] for j in ti.static(range(N_WING_CONSTS))])
         prm1 = prm0
         wc1 = wc0
-        if n_pairs == 2:
+        if ti.static(n_pairs == 2):
             prm1 = ti.Vector([params[p, N_PARAMS + j] for j in ti.static(range(N_PARAMS))])
             wc1 = ti.Vector([wing_consts[1, j] for j in ti.static(range(N_WING_CONSTS))])
         qd0, qdd0, qv0, eta0, deta0, ddeta0 = pair_flow_state(prm0, i, n_time, frame, psign, derivatives,
                                                               g[C_SPEED], direction)
         qd1, qdd1, qv1, eta1, deta1, ddeta1 = qd0, qdd0, qv0, eta0, deta0, ddeta0
-        if n_pairs == 2:
+        if ti.static(n_pairs == 2):
             qd1, qdd1, qv1, eta1, deta1, ddeta1 = pair_flow_state(prm1, i, n_time, frame, psign, derivatives,
                                                                   g[C_SPEED], direction)
         # --- span integrals, accumulated in registers (wing frame), per pair; LANES elements at a time
@@ -611,14 +614,17 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
         counts = ti.Vector([0, 0, 0, 0, 0, 0])
         record = opts[O_HISTORY] == 1 and p == 0
         ones = lanes(1.0)
-        c_eta0, s_eta0, c_eta1, s_eta1 = ti.cos(eta0), ti.sin(eta0), ti.cos(eta1), ti.sin(eta1)
+        c_eta0, s_eta0 = ti.cos(eta0), ti.sin(eta0)
+        c_eta1, s_eta1 = c_eta0, s_eta0
+        if ti.static(n_pairs == 2):
+            c_eta1, s_eta1 = ti.cos(eta1), ti.sin(eta1)
         for kb in range((n_span + LANES - 1) // LANES):
             k0 = kb * LANES
             F_aero0, G_aero0, F_iner0, G_iner0, torque0, counts, a_fore = pair_span_block(
                 r, chord, mass_per_span, history, 0, k0, n_span, i, ones, qd0, qdd0, qv0, eta0, c_eta0, s_eta0, deta0,
                 ddeta0, prm0[0], wc0, g, induced, with_tip_loss, alpha_mode, inertia_mode, max_iterations, record,
                 opts[O_K75], F_aero0, G_aero0, F_iner0, G_iner0, torque0, counts)
-            if n_pairs == 2:
+            if ti.static(n_pairs == 2):
                 vz_factor = ones
                 if opts[O_COUPLING] == 1:
                     vz_factor = ones + a_fore  # forewing's axial induction at the same r/R (Eq. 3-44)
@@ -630,7 +636,7 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
         record_step(steps, history, p, i, 0, pair_step_results(
             prm0, i, n_time, frame, psign, derivatives, pairing, F_aero0, G_aero0, F_iner0, G_iner0, torque0,
             wc0, g, direction), opts[O_HISTORY])
-        if n_pairs == 2:
+        if ti.static(n_pairs == 2):
             record_step(steps, history, p, i, 1, pair_step_results(
                 prm1, i, n_time, frame, psign, derivatives, pairing, F_aero1, G_aero1, F_iner1, G_iner1,
                 torque1, wc1, g, direction), opts[O_HISTORY])

@@ -148,7 +148,7 @@ class Engine:
         opts[b.O_HISTORY] = int(bool(histories))
         steps = np.zeros((n_p, n_t, b.N_STEP), dtype=self._dtype)
         history = np.zeros((n_t, b.N_HIST) if histories else (1, b.N_HIST), dtype=self._dtype)
-        b.evaluate_swarm(params, r, c, mass_per_span, n_t, wing_consts, consts, opts, steps, history)
+        b.evaluate_swarm(params, r, c, mass_per_span, n_t, wing_consts, consts, opts, steps, history, n_pairs)
         reduced = np.zeros((n_p, b.N_REDUCED), dtype=self._dtype)
         b.reduce_cycle(steps, int(options.negative_power == "positive_part"), reduced)
         return self._results(reduced, steps, history, params, insect, flight, n_s, n_t, histories)
