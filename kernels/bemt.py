@@ -579,7 +579,7 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
                    consts: ti.types.ndarray(), opts: ti.types.ndarray(),
                    steps: ti.types.ndarray(), history: ti.types.ndarray(), n_pairs: ti.template()):
     """n_pairs (1 or 2) is a compile-time constant: a single-pair run compiles no hindwing code
-    (half the compile time of the tandem kernel), and opts[O_NPAIRS] must equal it."""
+    (a quarter of the tandem kernel's compile time); opts[O_NPAIRS] records the same number."""
     n_particles = params.shape[0]
     n_span = r.shape[1]
     frame, derivatives, pairing = opts[O_FRAME], opts[O_DERIV], opts[O_PAIRING]
