@@ -507,13 +507,8 @@ def pair_span_block(r: ti.template(), chord: ti.template(), mass_per_span: ti.te
     n_wing = g[C_NWING]
     v_y, v_z, r_hat, sigma, valid = element_lanes(r, chord, pair, k0, n_span, vz_factor, q_de, q_vf, wc[W_SPAN],
                                                   n_wing)
-    a = lanes(0.0)
-    ap = lanes(0.0)
-    it = lanes(0)
-    conv = lanes(1)
-    lim = lanes(0)
-    deg = lanes(0)
-    sw = lanes(0)
+    # without induced flow: a = a' = 0, no iterations, counted as converged
+    a, ap, it, conv, lim, deg, sw = lanes(0.0), lanes(0.0), lanes(0), lanes(1), lanes(0), lanes(0), lanes(0)
     if induced == 1:
         a, ap, it, conv, lim, deg, sw = solve_induction(
             v_y, v_z, valid, c_eta, s_eta, eta, r_hat, sigma, wc[W_CT], wc[W_CD0], wc[W_CD90], n_wing, g[C_TOL],
