@@ -39,8 +39,8 @@ HIST_STRIDE = 11
 N_HIST = 22
 
 PI = 3.141592653589793
-# span elements solved together by solve_induction (interleaved dependency chains; 4 measured best
-# of 2, 4, 5, 10 on the 2-core CI machine, docs/PERFORMANCE.md)
+# span elements solved together by solve_induction (interleaved dependency chains; 4 was the fastest
+# of 2, 3, 4, 5, 6, 8 and 10 lanes on the 2-core machine, docs/PERFORMANCE.md)
 LANES = 4
 
 

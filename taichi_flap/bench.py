@@ -142,11 +142,11 @@ def run(n_particles=140, n_span=100, n_time=1000, repeats=5, ref_particles=4, re
         "reductions": n_time * 7 * 3,
     }
     flops["whole"] = sum(flops.values())
+    t_ref_forces = max(t_ref_off - t_ref_kin - t_ref_red, 0.0)  # the same code in both baselines
     stage_times = {  # seconds for the whole batch: engine, reference, plain reference
         "kinematics": (t_kin, t_ref_kin, t_ref_kin),
         "induction": (max(t_kin_ind - t_kin, 0.0), max(t_ref_on - t_ref_off, 0.0), max(t_plain_on - t_ref_off, 0.0)),
-        "forces+moments": (max(t_fused_off - t_kin - t_red, 0.0), max(t_ref_off - t_ref_kin - t_ref_red, 0.0),
-                           max(t_ref_off - t_ref_kin - t_ref_red, 0.0)),
+        "forces+moments": (max(t_fused_off - t_kin - t_red, 0.0), t_ref_forces, t_ref_forces),
         "reductions": (t_red, t_ref_red, t_ref_red),
         "whole": (t_whole, t_ref_on, t_plain_on),
     }

@@ -93,6 +93,17 @@ def _fingerprint(case: Case) -> str:
     return hashlib.sha256(json.dumps(raw, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
+def run_record(out_dir) -> dict:
+    """The run.json of a run folder (fingerprint, case file, case name); {} where there is none."""
+    f = Path(out_dir) / "run.json"
+    return json.loads(f.read_text()) if f.is_file() else {}
+
+
+def holds_run_of(out_dir, case: Case) -> bool:
+    """Whether out_dir was written by a run of this case and settings (the same fingerprint)."""
+    return run_record(out_dir).get("fingerprint") == _fingerprint(case)
+
+
 def flight_mode_of(case: Case) -> FlightMode:
     o = case.optimise
     return FlightMode(name=case.mode, speed=case.flight.speed, lift_to_weight_min=o.lift_to_weight_min,
@@ -155,24 +166,22 @@ def run_optimisation(case: Case, out_dir, engine, resume=False, stream=None, fig
     if search_res != case.resolution:  # the coarse grid is within ~0.5 %: keep that margin on L/W
         search_mode = replace(mode, lift_to_weight_min=mode.lift_to_weight_min * (1.0 + o.search_margin))
     checkpoint = out_dir / "checkpoint.npz"
-    run_file = out_dir / "run.json"
-    fingerprint = _fingerprint(case)
     state = None
     history = []
     if resume:
         if not checkpoint.is_file():
             raise FileNotFoundError(f"{checkpoint}: no checkpoint to resume from")
-        stored = json.loads(run_file.read_text()) if run_file.is_file() else {}
-        if stored.get("fingerprint") != fingerprint:
+        if not holds_run_of(out_dir, case):
             raise ValueError(f"{out_dir}: the checkpoint belongs to another case or settings "
-                             f"({stored.get('case_file', 'unknown')}); refusing to resume")
+                             f"({run_record(out_dir).get('case_file', 'unknown')}); refusing to resume")
         state = pso.load_checkpoint(checkpoint)
         if (out_dir / "history.csv").is_file():
             h = read_csv(out_dir / "history.csv")
             history = [{k: h[k][i] for k in HISTORY_COLUMNS} for i in range(len(h["iteration"]))
                        if h["iteration"][i] <= state.iteration]
     else:
-        write_json(run_file, {"fingerprint": fingerprint, "case_file": case.path, "case": case.name})
+        write_json(out_dir / "run.json", {"fingerprint": _fingerprint(case), "case_file": case.path,
+                                          "case": case.name})
 
     cache = {}  # position bytes -> (L/W, T/W, P/W) on the search grid, for the history of the best
 

@@ -59,12 +59,6 @@ def condition_case(case, key, value):
     return replace(case, sweep=(), name=f"{case.name}_{SWEEP_LABELS[key]}_{value:g}", raw=raw)
 
 
-def _same_case(out_dir: Path, fingerprint: str) -> bool:
-    """Whether out_dir was written by a run of the case with this fingerprint."""
-    f = out_dir / "run.json"
-    return f.is_file() and read_json(f).get("fingerprint") == fingerprint
-
-
 def _finished(out_dir: Path) -> bool:
     f = out_dir / "summary.json"
     if not f.is_file():
@@ -78,11 +72,11 @@ def run_condition(job: ConditionJob, engine=None, threads=None) -> dict:
     result is taken as it is, and an interrupted one continues from its checkpoint."""
     from .case import load_case
     from .engine import Engine
-    from .optimisation import _fingerprint, run_optimisation
+    from .optimisation import holds_run_of, run_optimisation
 
     out_dir = Path(job.out_dir)
     case = condition_case(load_case(job.case_path), job.key, job.value)
-    ours = job.resume and _same_case(out_dir, _fingerprint(case))
+    ours = job.resume and holds_run_of(out_dir, case)
     if ours and _finished(out_dir):
         print(f"--- condition {job.label}: finished before, taken from {out_dir}", flush=True)
         return read_json(out_dir / "summary.json")
