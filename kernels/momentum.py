@@ -14,10 +14,11 @@ Pure numerics; the layout of the state channels is bemt.M_*.
 """
 import taichi as ti
 
-from ..options import DISC_AREA_FULL, INDUCED_DIRECTION_STROKE_NORMAL, ON
-from .bemt import (LANES, M_AU_R, M_AV_R, M_BETA, M_COS, M_DETA, M_ETA, M_FY, M_FZ, M_PHI, M_SIN, M_TU, M_TV, M_TY,
-                   M_TZ, M_VY_0, M_VY_R, M_VZ_0, M_VZ_R, O_ALPHA, O_COEFFICIENTS, O_TIPLOSS, PI, aero_blade_force,
-                   attack_terms, force_coefficients, earth_to_wing, lanes, pair_kinematics, read_flight, read_pair_parameters, read_readings, read_wing)
+from ..model.options import DISC_AREA_FULL, INDUCED_DIRECTION_STROKE_NORMAL, ON
+from .bemt import (LANES, M_AU_R, M_AV_R, M_BETA, M_COS, M_DETA, M_ETA, M_FY, M_FZ, M_PHI, M_SIN, M_TU,
+    M_TV, M_TY, M_TZ, M_VY_0, M_VY_R, M_VZ_0, M_VZ_R, O_ALPHA, O_COEFFICIENTS, O_TIPLOSS, PI,
+    aero_blade_force, attack_terms, force_coefficients, earth_to_wing, lanes, pair_kinematics, read_flight,
+    read_pair_parameters, read_readings, read_wing)
 
 # Momentum settings passed to momentum_solve (mconsts)
 MOMENTUM_CONSTANTS = ("wake_factor", "tolerance", "max_iterations", "disc_area", "induced_direction")

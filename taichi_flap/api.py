@@ -20,7 +20,7 @@ import numpy as np
 from . import model  # noqa: F401 (api.model.Resolution in docs/API.md)
 from .case import PAIR_NAMES, Case, load_case as _load_case_file
 from .case.kinematics import to_case_units
-from .parameters import FIELD_ALIASES
+from .model.parameters import FIELD_ALIASES
 
 __all__ = ["load_case", "engine", "evaluate", "Results", "optimise", "sweep", "kinematics_of"]
 
@@ -33,7 +33,7 @@ def load_case(case) -> Case:
         return case
     path = Path(case)
     if not path.exists() and not path.suffix:
-        from .validation import case_path
+        from .tools.thesis_comparison import case_path
 
         path = case_path(str(case) + ".yaml")
     return _load_case_file(path)
@@ -47,7 +47,7 @@ def engine(arch="cpu", precision="f64", threads=None):
         import contextlib
         import io
 
-        from .engine import Engine
+        from .engine.taichi_engine import Engine
 
         _ENGINE.clear()
         with contextlib.redirect_stdout(io.StringIO()):  # Taichi's start-up banner, transparently
@@ -116,7 +116,7 @@ class Results:
         """Member i's figures with the keys of summary.json (lift_to_weight, thrust_to_weight,
         power_to_weight_W_per_kg {aero, inertial, total}, mean_lift_coefficient, ..., induction)
         and its kinematics in case units."""
-        from .evaluation import figures_of
+        from .runs.evaluation import figures_of
 
         out = figures_of(self.raw, i)
         out["kinematics"] = to_case_units(self.params[i], self.case.pair_layouts)
@@ -125,7 +125,7 @@ class Results:
     def history(self, i=0) -> dict:
         """Member i's time histories, the columns of time_history.csv (time_s, lift_to_weight, ...,
         weaving_angle_deg, ...; docs/OUTPUTS.md), with and without induced flow."""
-        from .evaluation import evaluate_case, history_columns
+        from .runs.evaluation import evaluate_case, history_columns
 
         member = replace(self.case, parameters=self.params[i], resolution=self.resolution)
         on, off = evaluate_case(member, _engine_for(self.case))
@@ -158,12 +158,12 @@ def optimise(case, out_dir, resume=False, figures=True, replace=False) -> dict:
         raise ValueError(f"case {case.name!r} has mode evaluate; give an optimisation case")
     if case.sweep:
         return sweep(case, out_dir, resume=resume, replace=replace)
-    from .multistart import is_multistart, run_multistart
+    from .studies.multistart import is_multistart, run_multistart
 
     if is_multistart(case.optimise):  # seeds / restarts: one task per seed (docs/SCALING.md)
         eng = _engine_for(case) if case.optimise.executor == "in_process" else None
         return run_multistart(case, out_dir, eng, resume=resume, figures=figures, replace=replace)
-    from .optimisation import run_optimisation
+    from .runs.optimisation import run_optimisation
 
     return run_optimisation(case, out_dir, _engine_for(case), resume=resume, figures=figures, replace=replace)
 
@@ -173,7 +173,7 @@ def sweep(case, out_dir, resume=False, replace=False) -> dict:
     case = load_case(case)
     if not case.sweep:
         raise ValueError(f"case {case.name!r} has no sweep")
-    from .sweep import run_sweep
+    from .studies.sweep import run_sweep
 
     eng = _engine_for(case) if case.optimise.executor == "in_process" else None
     return run_sweep(case, out_dir, eng, resume=resume, replace=replace)

@@ -14,16 +14,16 @@ import argparse
 import sys
 from pathlib import Path
 
-from .parameters import PARAMETERS
+from .model.parameters import PARAMETERS
 from .case import CaseError, load_case
-from .run_folder import RunFolderError, claim, default_folder, sigterm_as_interrupt
-from .workload import LIMIT_ELEMENT_STEPS, check as check_workload
+from .runs.folder import RunFolderError, claim, default_folder, sigterm_as_interrupt
+from .runs.workload import LIMIT_ELEMENT_STEPS, check as check_workload
 
 SUBCOMMANDS = ("run", "validate", "bench", "study", "fit", "keys", "insects")
 
 
 def _engine_for(settings):
-    from .engine import Engine
+    from .engine.taichi_engine import Engine
 
     return Engine(arch=settings.arch, precision=settings.precision, threads=settings.threads)
 
@@ -114,7 +114,7 @@ def _run(args) -> int:
             print(f"notice: {notice}", file=sys.stderr)
         if case.mode != "evaluate":
             return _run_optimisation(case, out_dir, args)
-        from .evaluation import run_evaluation
+        from .runs.evaluation import run_evaluation
 
         summary = run_evaluation(case, out_dir, _engine_for(case.engine), figures=not args.no_figures)
         _extra_figures(out_dir, args)
@@ -127,14 +127,14 @@ def _extra_figures(out_dir, args):
     """PDF/SVG copies and the animation, on request (the PNGs are drawn by the run itself)."""
     if args.no_figures or not (args.pdf or args.svg or args.animation):
         return
-    from .plots import run_figures
+    from .figures.run_figures import run_figures
 
     run_figures(out_dir, pdf=args.pdf, svg=args.svg, animation=args.animation)
 
 
 def _print_warnings(summary):
     """The run's warnings (summary.json `warnings`), to stderr."""
-    from .checks import format_warnings
+    from .runs.checks import format_warnings
 
     if summary.get("warnings"):
         print(format_warnings(summary["warnings"]), file=sys.stderr)
@@ -143,8 +143,8 @@ def _print_warnings(summary):
 def optimum_table(summary) -> str:
     """The optimum's kinematics, one parameter a row: value per pair, its bounds, and a flag where
     it sits on a bound ('fixed' where it was not optimised)."""
-    from .checks import bounds_of, on_bounds
-    from .parameters import PARAMETERS
+    from .runs.checks import bounds_of, on_bounds
+    from .model.parameters import PARAMETERS
 
     kin = summary["optimum_kinematics"]
     pairs = kin if "forewing" in kin else {"forewing": kin}
@@ -169,7 +169,7 @@ def optimum_table(summary) -> str:
 
 
 def _run_sweep(case, out_dir, args) -> int:
-    from .sweep import main_sweep
+    from .studies.sweep import main_sweep
 
     s = main_sweep(case, out_dir, resume=bool(args.resume), figures=not args.no_figures, replace=args.replace)
     print(f"sweep {s['case']} over {s['sweep_key']} = {s['values']}:")
@@ -179,8 +179,8 @@ def _run_sweep(case, out_dir, args) -> int:
         print(f"  {r['label']}: L/W = {r['lift_to_weight']:.3f}, T/W = {r['thrust_to_weight']:.3f}, "
               f"P/W = {r['power_to_weight_W_per_kg']:.2f} W/kg{extra} ({r['wall_time_s']:.0f} s)")
     if any("seeds" in r for r in s["conditions"]):  # multi-start: the seeds of each condition
-        from .multistart import format_multistart
-        from .results import read_json
+        from .studies.multistart import format_multistart
+        from .runs.results import read_json
 
         for r in s["conditions"]:
             print(format_multistart(read_json(Path(out_dir) / r["label"] / "summary.json")))
@@ -195,8 +195,8 @@ def _run_sweep(case, out_dir, args) -> int:
 
 def _run_study(case, out_dir, args) -> int:
     """A sweep or a multi-start: tasks run by the case's executor (taichi_flap.executors)."""
-    from .executors import StudyInterrupted
-    from .multistart import main_multistart
+    from .studies.executors import StudyInterrupted
+    from .studies.multistart import main_multistart
 
     try:
         if case.sweep:
@@ -211,8 +211,8 @@ def _run_study(case, out_dir, args) -> int:
 
 
 def _run_optimisation(case, out_dir, args) -> int:
-    from .multistart import is_multistart
-    from .optimisation import run_optimisation
+    from .studies.multistart import is_multistart
+    from .runs.optimisation import run_optimisation
 
     if case.sweep or is_multistart(case.optimise):
         return _run_study(case, out_dir, args)
@@ -283,7 +283,7 @@ def run_validate(argv) -> int:
 def _validate(args) -> int:
     from . import model
     from .case import EngineSettings
-    from .validation import format_option_effects, format_rows, option_effects, validation_rows
+    from .tools.thesis_comparison import format_option_effects, format_rows, option_effects, validation_rows
 
     res = model.Resolution(20, 200) if args.quick else None
     if args.options:
@@ -293,14 +293,14 @@ def _validate(args) -> int:
         rows = validation_rows(_engine_for(EngineSettings()), res)
         print(format_rows(rows))
     if args.json:
-        from .results import write_json
+        from .runs.results import write_json
 
         grid = res or model.Resolution(100, 1000)
         write_json(args.json, {"kind": "validation" if not args.options else "option_effects",
                                "resolution": {"span_elements": grid.span_elements, "time_steps": grid.time_steps},
                                "rows": rows})
     if not args.options:
-        from .validation import failed_rows
+        from .tools.thesis_comparison import failed_rows
 
         failed = failed_rows(rows)
         if failed:
@@ -329,7 +329,7 @@ examples:
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser with one subparser per command (their --help pages have examples)."""
     from . import __version__
-    from . import fit
+    from .tools import fit
 
     raw = argparse.RawDescriptionHelpFormatter
     ap = argparse.ArgumentParser(prog="python -m taichi_flap", formatter_class=raw, epilog=TOP_EXAMPLES,
@@ -374,7 +374,7 @@ def _keys(args) -> int:
 
 
 def _insects(args) -> int:
-    from . import insects
+    from .case import insects
 
     print(insects.source_table(), end="")
     return 0
@@ -396,7 +396,7 @@ def _main(argv) -> int:
 
             return study_main(argv[1:])
         if argv and argv[0] == "bench":
-            from .bench import main as bench_main
+            from .tools.bench import main as bench_main
 
             return bench_main(argv[1:])
         ap = build_parser()
@@ -409,7 +409,7 @@ def _main(argv) -> int:
         if args.command == "validate":
             return _validate(args)
         if args.command == "fit":
-            from .fit import run as run_fit
+            from .tools.fit import run as run_fit
 
             try:
                 return run_fit(args)

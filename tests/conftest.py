@@ -5,7 +5,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from taichi_flap import model, parameters
+from taichi_flap import model
+from taichi_flap.model import parameters
 
 ROOT = Path(__file__).resolve().parent.parent
 CASES = ROOT / "cases"
@@ -55,7 +56,7 @@ def random_kinematics(rng, n, forward=False):
 
 @pytest.fixture(scope="session")
 def engine():
-    from taichi_flap.engine import Engine
+    from taichi_flap.engine.taichi_engine import Engine
 
     return Engine(arch="cpu", precision="f64")
 

@@ -3,8 +3,8 @@ import json
 
 import pytest
 
-from taichi_flap import bench
-from taichi_flap.parameters import I_WEAVING_SHAPE_K, N_PARAMETERS
+from taichi_flap.tools import bench
+from taichi_flap.model.parameters import I_WEAVING_SHAPE_K, N_PARAMETERS
 from taichi_flap.cli import main
 
 STAGES = ["kinematics", "induction", "forces+moments", "reductions"]

@@ -7,8 +7,8 @@ import pytest
 import yaml
 
 from taichi_flap.case import CaseError, CaseErrors, load_case
-from taichi_flap.kinematic_forms import fourier_series
-from taichi_flap.parameters import DEG
+from taichi_flap.model.kinematic_forms import fourier_series
+from taichi_flap.model.parameters import DEG
 
 KINEMATICS_14 = {"frequency_hz": 26.3, "stroke_plane_angle_deg": 0.0, "weaving_amplitude_deg": 60.5,
                  "flapping_amplitude_deg": 0.0, "pitching_amplitude_deg": 32.0, "weaving_phase_deg": 90.0,
@@ -117,7 +117,7 @@ def test_library_insect_with_overrides_and_notices(tmp_path):
 
 
 def test_fourier_optimisation_bounds_per_coefficient(tmp_path):
-    from taichi_flap.optimisation import ParameterSpace
+    from taichi_flap.runs.optimisation import ParameterSpace
 
     params = {"form": "fourier", "frequency_hz": [20.0, 30.0], "stroke_plane_angle_deg": 0.0,
               "weaving_angle_deg": {"mean": 0.0, "amplitude": [[40.0, 70.0], 2.0], "phase": [90.0, [-180.0, 180.0]]},

@@ -9,12 +9,14 @@ import math
 import pytest
 import yaml
 
-from taichi_flap import flight, model, pso
-from taichi_flap.case import (ENGINE_KEYS, INDUCTION_KEYS, MODEL_KEYS, OPTIMISE_KEYS, RESOLUTION_KEYS, WING_KEYS,
-                              CaseError, EngineSettings, OptimiseSettings, kinematics_from_mapping, load_case,
-                              options_from_mapping, parameters_to_case_units)
-from taichi_flap.options import OPTIONS
-from taichi_flap.parameters import PARAMETERS
+from taichi_flap.model import flight
+from taichi_flap import model
+from taichi_flap.optimise import pso
+from taichi_flap.case import (ENGINE_KEYS, INDUCTION_KEYS, MODEL_KEYS, OPTIMISE_KEYS, RESOLUTION_KEYS,
+    WING_KEYS, CaseError, EngineSettings, OptimiseSettings, kinematics_from_mapping, load_case,
+    options_from_mapping, parameters_to_case_units)
+from taichi_flap.model.options import OPTIONS
+from taichi_flap.model.parameters import PARAMETERS
 from conftest import CASES
 
 BASE = yaml.safe_load((CASES / "hawkmoth_table_4_1_V3.yaml").read_text())

@@ -5,7 +5,7 @@ import numpy as np
 import yaml
 
 from taichi_flap.cli import main
-from taichi_flap.results import read_csv
+from taichi_flap.runs.results import read_csv
 from conftest import CASES
 
 
@@ -56,7 +56,7 @@ def test_validate_quick_prints_the_comparison(capsys):
 
 
 def test_validate_fails_when_a_claimed_row_drifts(tmp_path, capsys, monkeypatch):
-    from taichi_flap import validation
+    from taichi_flap.tools import thesis_comparison as validation
 
     monkeypatch.setattr(validation, "TABLE_3_9_CT", 1.70)  # C_t claims "reproduced"; ours is 1.6308
     f = tmp_path / "v.json"

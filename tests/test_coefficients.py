@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from taichi_flap import model, reference
+from taichi_flap import model
+from taichi_flap.engine import reference
 
 WING = model.Wing(span=0.05, mean_chord=0.018, mass=4.7e-5)  # C_D0 0.07, C_D90 3.06 (defaults)
 DEG = math.pi / 180.0

@@ -12,15 +12,15 @@ import yaml
 
 from taichi_flap.case import CaseError, load_case
 from taichi_flap.cli import main
-from taichi_flap.executors import InProcessExecutor, LocalProcessExecutor, StudyInterrupted, warm_up
-from taichi_flap.multistart import _circular_arc, multistart_summary, run_multistart
-from taichi_flap.multistart_plots import seeds_figure, sweep_seeds_figure
-from taichi_flap.results import read_csv
-from taichi_flap.sweep import run_sweep
+from taichi_flap.studies.executors import InProcessExecutor, LocalProcessExecutor, StudyInterrupted, warm_up
+from taichi_flap.studies.multistart import _circular_arc, multistart_summary, run_multistart
+from taichi_flap.figures.multistart import seeds_figure, sweep_seeds_figure
+from taichi_flap.runs.results import read_csv
+from taichi_flap.studies.sweep import run_sweep
 from conftest import CASES
 
 distributed = pytest.importorskip("distributed")
-from taichi_flap.dask_executor import SCHEDULER_ENV, DaskExecutor, scheduler_address  # noqa: E402
+from taichi_flap.studies.dask_executor import SCHEDULER_ENV, DaskExecutor, scheduler_address  # noqa: E402
 
 # what a task computes (timings, settings and folder names left out)
 RESULT_KEYS = ("optimum_kinematics", "lift_to_weight", "thrust_to_weight", "power_to_weight_W_per_kg",
@@ -122,7 +122,7 @@ def test_a_killed_worker_gives_the_same_result(tmp_path, engine, cluster):
 def test_interrupted_client_resumes_keeping_finished_tasks(tmp_path, engine, cluster, monkeypatch):
     """Ctrl-C in the client once the first task is done: the running tasks stop at a checkpoint;
     --resume keeps the finished task's folder untouched and ends with the uninterrupted optimum."""
-    from taichi_flap import executors
+    from taichi_flap.studies import executors
 
     address = cluster[0].scheduler_address
     # tasks of a second or more: one started after the interrupt sees the stop (asked every 0.25 s) before it ends
@@ -202,7 +202,7 @@ def test_without_dask_installed_the_case_names_the_extra(tmp_path, monkeypatch, 
 
 def test_seed_keys(tmp_path):
     case = study_case(tmp_path, restarts=3)
-    from taichi_flap.multistart import plan, seeds_of
+    from taichi_flap.studies.multistart import plan, seeds_of
 
     assert seeds_of(case.optimise) == (1, 2, 3)
     tasks = plan([("", case)], tmp_path / "out")
@@ -228,7 +228,7 @@ def test_multistart_summary_spread_and_agreement():
     """Three hand-made optima: the best by Deb's rule, the circular spread of a phase, agreement."""
     from types import SimpleNamespace
 
-    from taichi_flap.executors import Outcome
+    from taichi_flap.studies.executors import Outcome
 
     def summary(power, feasible, phase, f):
         return {"flight_mode": {"objective": "min_power"}, "power_to_weight_W_per_kg": {"total": power},
@@ -255,7 +255,7 @@ def test_multistart_summary_spread_and_agreement():
 
 def test_bench_study_applies_settings_and_times_the_tasks(tmp_path, engine, capsys):
     """`bench --study CASE --set KEY=VALUE`: the settings reach the tasks, every task is timed."""
-    from taichi_flap.bench import main as bench_main
+    from taichi_flap.tools.bench import main as bench_main
 
     case = study_case(tmp_path, seeds=[1, 2])
     out = tmp_path / "bench"

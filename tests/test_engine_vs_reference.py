@@ -11,7 +11,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from taichi_flap import model, options, reference
+from taichi_flap import model
+from taichi_flap.model import options
+from taichi_flap.engine import reference
 from conftest import HAWKMOTH, random_kinematics, table_4_1
 
 RTOL = 1e-9

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from conftest import CASES, tiny_case
-from taichi_flap import plot_style, plots, study_plots
-from taichi_flap.results import read_csv, read_json
+from taichi_flap.figures import style as plot_style, run_figures as plots, studies as study_plots
+from taichi_flap.runs.results import read_csv, read_json
 
 def _data_points(fig):
     """Display coordinates of every plotted data point (lines and markers) of the figure."""
@@ -124,7 +124,7 @@ def test_sweep_figures(runs, checked):
     assert [p.name for p in paths] == ["sweep.png", "sweep_kinematics.png"]
     merit, kinematics = checked[0][2], checked[1][2]
     assert "L/W (-)" in merit and "P/W (W/kg)" in merit
-    from taichi_flap.parameters import PARAMETERS
+    from taichi_flap.model.parameters import PARAMETERS
 
     shown = [y for y in kinematics if y]
     assert all(any(y.startswith(p.label) for y in shown) for p in PARAMETERS)  # all 14
@@ -201,7 +201,7 @@ def test_history_columns_agree_with_the_summary(runs):
         assert np.max(np.abs(np.diff(a))) < 90.0
         assert np.allclose(np.mod(a - h[pre + "alpha_75_deg"] + 1e-9, 180.0), 1e-9, atol=1e-6)
         # spanwise.npz (the reference's element loads): the span sums give the engine's L/W per pair
-        from taichi_flap import spanwise
+        from taichi_flap.runs import spanwise
 
         arrays = np.load(runs[run] / "spanwise.npz")
         prefixes = ["forewing.", "hindwing."] if "by_pair" in s else [""]

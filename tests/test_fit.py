@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 import yaml
 
-from taichi_flap import fit as F
-from taichi_flap.kinematic_forms import ANGLES, thesis_angles_deg
+from taichi_flap.tools import fit as F
+from taichi_flap.model.kinematic_forms import ANGLES, thesis_angles_deg
 
 WR = Path("/work/shared/validation/wang_russell_2007")
 if not WR.is_dir():

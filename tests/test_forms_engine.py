@@ -12,10 +12,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from taichi_flap import model, reference
+from taichi_flap import model
+from taichi_flap.engine import reference
 from taichi_flap.case import load_case
-from taichi_flap.kinematic_forms import fit_fourier, thesis_angles_deg
-from taichi_flap.parameters import PairLayout, to_case_units
+from taichi_flap.model.kinematic_forms import fit_fourier, thesis_angles_deg
+from taichi_flap.model.parameters import PairLayout, to_case_units
 from conftest import CASES, HAWKMOTH, table_4_1
 from test_engine_vs_reference import assert_agree
 

@@ -12,13 +12,15 @@ import numpy as np
 import pytest
 import yaml
 
-from taichi_flap import optimisation, pso, run_folder, strict_yaml, workload
+from taichi_flap.runs import optimisation, folder as run_folder, workload
+from taichi_flap.optimise import pso
+from taichi_flap.case import strict_yaml
 from taichi_flap.case import CaseError, case_from_mapping, load_case
 from taichi_flap.cli import main
-from taichi_flap.evaluation import run_evaluation
-from taichi_flap.optimisation import run_optimisation
-from taichi_flap.run_folder import RunFolderError
-from taichi_flap.sweep import value_label
+from taichi_flap.runs.evaluation import run_evaluation
+from taichi_flap.runs.optimisation import run_optimisation
+from taichi_flap.runs.folder import RunFolderError
+from taichi_flap.studies.sweep import value_label
 from conftest import CASES, ROOT
 
 EVAL = "hawkmoth_table_4_1_V3.yaml"
@@ -341,7 +343,7 @@ def test_history_csv_is_rebuilt_from_the_checkpoint(tmp_path, finished_run, dama
     """history.csv is a view: the checkpoint holds the rows, so a cut, empty or missing CSV, or a
     checkpoint one row short, resumes to the same history."""
     import shutil
-    from taichi_flap.results import read_csv
+    from taichi_flap.runs.results import read_csv
 
     case, run = finished_run
     out = tmp_path / "run"
@@ -469,7 +471,7 @@ def _stop_inside_the_search(case, out, sig, after_iteration):
 def test_kill_9_or_sigterm_then_resume_gives_the_same_optimum(tmp_path, engine, capsys):
     """Stopped in separate processes, resumed here with the CLI: the uninterrupted run's optimum,
     evaluations and history, bit for bit."""
-    from taichi_flap.results import read_csv
+    from taichi_flap.runs.results import read_csv
 
     case = tiny_opt(tmp_path, iterations=24, search_resolution={"span_elements": 12, "time_steps": 80}, tolerance=0.0)
     reference = run_optimisation(load_case(case), tmp_path / "ref", engine, figures=False)

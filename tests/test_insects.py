@@ -2,7 +2,7 @@
 import pytest
 import yaml
 
-from taichi_flap import insects
+from taichi_flap.case import insects
 from conftest import CASES
 
 

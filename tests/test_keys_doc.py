@@ -1,9 +1,9 @@
 """docs/CASES.md is generated from the case schema and up to date."""
 from taichi_flap.case import keys_doc
 from taichi_flap.case.schema import (ENGINE_KEYS, FLIGHT_KEYS, INDUCTION_KEYS, INSECT_KEYS, OPTIMISE_KEYS,
-                                     RESOLUTION_KEYS, TOP_KEYS, WING_KEYS)
-from taichi_flap.options import OPTIONS
-from taichi_flap.parameters import FIELD_ALIASES, PARAMETERS
+    RESOLUTION_KEYS, TOP_KEYS, WING_KEYS)
+from taichi_flap.model.options import OPTIONS
+from taichi_flap.model.parameters import FIELD_ALIASES, PARAMETERS
 from conftest import ROOT
 
 

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from taichi_flap import kinematic_forms as kf
+from taichi_flap.model import kinematic_forms as kf
 
 
 def test_amplitude_phase_and_cos_sin_are_the_same_series():

@@ -7,7 +7,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from taichi_flap import model, momentum, reference
+from taichi_flap import model
+from taichi_flap.engine import reference_momentum as momentum, reference
 from taichi_flap.case import load_case
 from conftest import CASES, HAWKMOTH, random_kinematics, table_4_1
 

@@ -96,7 +96,7 @@ def test_notebook_reports_a_missing_folder(tmp_path, monkeypatch):
 def test_explore_reevaluates_a_run_as_it_was_written(tmp_path, engine):
     """The notebook's re-evaluation gives back the run's own numbers before changing anything, and
     moves them when a parameter changes (evaluation and optimisation run folders)."""
-    from taichi_flap import explore
+    from taichi_flap.tools import notebook as explore
     from taichi_flap.cli import main
 
     data = yaml.safe_load((CASES / "hawkmoth_hover_opt.yaml").read_text())

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from conftest import CASES, ROOT, tiny_case
-from taichi_flap.options import OPTIONS
-from taichi_flap.outputs import ITERATION_HISTORY, SPANWISE, SWEEP_TABLE, TIME_HISTORY
-from taichi_flap.parameters import PARAMETER_KEYS
-from taichi_flap.results import read_csv
+from taichi_flap.model.options import OPTIONS
+from taichi_flap.runs.names import ITERATION_HISTORY, SPANWISE, SWEEP_TABLE, TIME_HISTORY
+from taichi_flap.model.parameters import PARAMETER_KEYS
+from taichi_flap.runs.results import read_csv
 
 DOC = ROOT / "docs" / "OUTPUTS.md"
 PAIRS = ("forewing", "hindwing")
@@ -163,7 +163,7 @@ def test_study_outputs_are_documented(tmp_path, doc):
 
 
 def test_validate_rows_are_documented(doc):
-    from taichi_flap import validation
+    from taichi_flap.tools import thesis_comparison as validation
 
     row = validation._row("Table 4-3", "hawkmoth_table_4_1_V3.yaml", "L/W", "-", 1.05, 1.09, speed=3.0,
                           shape="tear_drop", induced=False)

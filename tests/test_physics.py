@@ -4,9 +4,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from taichi_flap import model, reference
-from taichi_flap.parameters import (I_FLAPPING_AMPLITUDE, I_FLAPPING_OFFSET, I_PITCHING_AMPLITUDE,
-                                    I_PITCHING_OFFSET)
+from taichi_flap import model
+from taichi_flap.engine import reference
+from taichi_flap.model.parameters import (I_FLAPPING_AMPLITUDE, I_FLAPPING_OFFSET, I_PITCHING_AMPLITUDE,
+    I_PITCHING_OFFSET)
 from conftest import HAWKMOTH, random_kinematics, table_4_1
 
 GRID = model.Resolution(30, 300)

@@ -10,8 +10,9 @@ import time
 import numpy as np
 import pytest
 
-from taichi_flap import pso
-from taichi_flap.pso import PSO, Problem, SwarmState, better, load_checkpoint, optimise, save_checkpoint
+from taichi_flap.optimise import pso
+from taichi_flap.optimise.pso import (PSO, Problem, SwarmState, better, load_checkpoint, optimise,
+    save_checkpoint)
 
 
 # ----------------------------------------------------------------------------------------------

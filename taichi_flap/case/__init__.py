@@ -9,14 +9,13 @@ and what is allowed, and is raised as `CaseError` (the CLI prints it without a t
 - settings.py: EngineSettings, OptimiseSettings and Case.
 """
 from .load import case_from_mapping, load_case, read_yaml
-from .schema import (BODY_KEYS, ENGINE_KEYS, FLIGHT_KEYS, INDUCTION_KEYS, INSECT_KEYS, MODEL_KEYS, MODES, MOMENTUM_KEYS,
-                     OBJECTIVES,
-                     OPTIMISE_KEYS, PAIR_NAMES, REQUIRED, RESOLUTION_KEYS, SWEEP_KEYS, TOP_KEYS, WING_KEYS, Key,
-                     parameters_to_case_units)
+from .schema import (BODY_KEYS, ENGINE_KEYS, FLIGHT_KEYS, INDUCTION_KEYS, INSECT_KEYS, MODEL_KEYS, MODES,
+    MOMENTUM_KEYS, OBJECTIVES, OPTIMISE_KEYS, PAIR_NAMES, REQUIRED, RESOLUTION_KEYS, SWEEP_KEYS, TOP_KEYS,
+    WING_KEYS, Key, parameters_to_case_units)
 from .settings import Case, EngineSettings, OptimiseSettings
 from .kinematics import to_case_units as kinematics_to_case_units
-from .validate import (CaseError, CaseErrors, kinematics_from_mapping, options_from_mapping, pair_kinematics_from_mapping,
-                       wing_from_mapping)
+from .read import (CaseError, CaseErrors, kinematics_from_mapping, options_from_mapping,
+    pair_kinematics_from_mapping, wing_from_mapping)
 
 __all__ = ["BODY_KEYS", "Case", "CaseError", "CaseErrors", "kinematics_to_case_units", "ENGINE_KEYS", "EngineSettings", "FLIGHT_KEYS", "INDUCTION_KEYS", "INSECT_KEYS", "MOMENTUM_KEYS",
            "Key", "MODEL_KEYS", "MODES", "OBJECTIVES", "OPTIMISE_KEYS", "OptimiseSettings", "PAIR_NAMES", "REQUIRED",

@@ -10,13 +10,12 @@ from __future__ import annotations
 
 import math
 
-from .. import insects
-from ..options import OPTIONS
-from ..parameters import FIELD_ALIASES, FORMS, PARAMETERS, SERIES_ANGLES, SERIES_FIELD_TERMS
+from . import insects
+from ..model.options import OPTIONS
+from ..model.parameters import FIELD_ALIASES, FORMS, PARAMETERS, SERIES_ANGLES, SERIES_FIELD_TERMS
 from .kinematics import SERIES_BLOCKS, TIME_SERIES_KEYS
-from .schema import (BODY_KEYS, ENGINE_KEYS, FLIGHT_KEYS, INDUCTION_KEYS, INSECT_KEYS, MOMENTUM_KEYS, OPTIMISE_KEYS,
-                     REQUIRED,
-                     RESOLUTION_KEYS, SWEEP_KEYS, TOP_KEYS, WING_KEYS, MODES, OBJECTIVES)
+from .schema import (BODY_KEYS, ENGINE_KEYS, FLIGHT_KEYS, INDUCTION_KEYS, INSECT_KEYS, MOMENTUM_KEYS,
+    OPTIMISE_KEYS, REQUIRED, RESOLUTION_KEYS, SWEEP_KEYS, TOP_KEYS, WING_KEYS, MODES, OBJECTIVES)
 
 MEANINGS = {
     "top": {

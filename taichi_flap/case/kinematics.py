@@ -22,10 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import kinematic_forms
-from ..parameters import (BY_KEY, FIELD_ALIASES, FORM, FORM_FOURIER, I_FREQUENCY, I_STROKE_PLANE, PARAMETERS,
-                          SERIES_ANGLES, SERIES_FIELD_TERMS, SERIES_SYMBOLS, PairLayout)
-from .validate import CaseError, checked, suggestion
+from ..model import kinematic_forms
+from ..model.parameters import (BY_KEY, FIELD_ALIASES, FORM, FORM_FOURIER, I_FREQUENCY, I_STROKE_PLANE,
+    PARAMETERS, SERIES_ANGLES, SERIES_FIELD_TERMS, SERIES_SYMBOLS, PairLayout)
+from .read import CaseError, checked, suggestion
 
 FORM_KEY = "form"
 SERIES_BLOCKS = {angle: (f"{angle}_angle_deg", f"{field}_angle_deg", f"{sym}_deg")

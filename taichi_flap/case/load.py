@@ -6,13 +6,14 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .. import insects, model, strict_yaml
+from . import insects, strict_yaml
+from .. import model
 from .kinematics import kernel_vector, pair_slots
-from .schema import (BODY_KEYS, ENGINE_KEYS, FLIGHT_KEYS, INSECT_KEYS, INSECT_SECTIONS, MODES, OPTIMISE_KEYS, PAIR_NAMES,
-                     RESOLUTION_KEYS, SWEEP_KEYS, TOP_KEYS, WING_KEYS)
+from .schema import (BODY_KEYS, ENGINE_KEYS, FLIGHT_KEYS, INSECT_KEYS, INSECT_SECTIONS, MODES,
+    OPTIMISE_KEYS, PAIR_NAMES, RESOLUTION_KEYS, SWEEP_KEYS, TOP_KEYS, WING_KEYS)
 from .settings import Case, EngineSettings, OptimiseSettings
-from .validate import (CaseError, legacy_notices, options_from_mapping, raise_all, section, suggestion,
-                       wing_from_mapping)
+from .read import (CaseError, legacy_notices, options_from_mapping, raise_all, section, suggestion,
+    wing_from_mapping)
 
 
 def read_yaml(path) -> dict:
@@ -44,7 +45,7 @@ def load_case(path) -> Case:
 
 def case_from_mapping(path, data: dict) -> Case:
     """The validated case of a mapping read from the case file `path` (see load_case)."""
-    from .. import case_rules
+    from . import rules as case_rules
 
     errors = []
 
@@ -233,7 +234,7 @@ def sweep_from_mapping(path, sweep, mode) -> tuple:
     if not isinstance(sweep, dict) or len(sweep) != 1 or next(iter(sweep)) not in SWEEP_KEYS:
         raise CaseError(path, "sweep", "must be a mapping of one key (" + ", ".join(SWEEP_KEYS) +
                         ") to a list of values")
-    from .. import case_rules
+    from . import rules as case_rules
 
     key, values = next(iter(sweep.items()))
     values = case_rules.check_sweep_values(path, key, values, {**FLIGHT_KEYS, **OPTIMISE_KEYS}[key].check)

@@ -18,8 +18,9 @@ from typing import Callable
 
 import numpy as np
 
-from .. import flight, model, parameters
-from ..options import OPTIONS
+from ..model import flight, parameters
+from .. import model
+from ..model.options import OPTIONS
 from .settings import ARCHES, EXECUTORS, PRECISIONS, EngineSettings, OptimiseSettings
 
 class _Required:

@@ -8,8 +8,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .. import flight, model, pso
-from ..options import ARCHES, PRECISIONS  # engine.arch, engine.precision (declared once there)
+from ..model import flight
+from .. import model
+from ..optimise import pso
+from ..model.options import ARCHES, PRECISIONS  # engine.arch, engine.precision (declared once there)
 
 EXECUTORS = ("in_process", "processes", "dask")  # how a study runs its tasks (taichi_flap.executors)
 
@@ -73,7 +75,7 @@ class Case:
 
     @property
     def pair_layouts(self) -> tuple:
-        from ..parameters import PARAMETERS_14
+        from ..model.parameters import PARAMETERS_14
 
         return self.layouts or (PARAMETERS_14,) * self.n_pairs
 

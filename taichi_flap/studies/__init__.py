@@ -16,11 +16,11 @@ sets, not models: every changed model input or grid is a separate engine call. `
 what the studies share, `cli.py` the command line and the printed summaries.
 """
 from .common import DEFAULT_CASES, STUDIES
-from .convergence import (CONVERGENCE_SPAN, CONVERGENCE_SPAN_QUICK, CONVERGENCE_STEPS, CONVERGENCE_STEPS_QUICK,
-                          CONVERGENCE_TOLERANCE_PERCENT, observed_order, run_convergence)
+from .convergence import (CONVERGENCE_SPAN, CONVERGENCE_SPAN_QUICK, CONVERGENCE_STEPS,
+    CONVERGENCE_STEPS_QUICK, CONVERGENCE_TOLERANCE_PERCENT, observed_order, run_convergence)
 from .plunge import AIR_DYNAMIC_VISCOSITY, AIR_KINEMATIC_VISCOSITY, run_plunge
-from .sensitivity import (SENSITIVITY_CHANGES, SENSITIVITY_DEFINITIONS, SENSITIVITY_INPUTS, run_sensitivity,
-                          sensitivity_screening)
+from .sensitivity import (SENSITIVITY_CHANGES, SENSITIVITY_DEFINITIONS, SENSITIVITY_INPUTS,
+    run_sensitivity, sensitivity_screening)
 from .cli import main
 
 __all__ = [

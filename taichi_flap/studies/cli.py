@@ -9,8 +9,8 @@ import sys
 from .. import model
 from ..case import CaseError, load_case
 from .common import DEFAULT_CASES, bundled_case, engine_for
-from .convergence import (CONVERGENCE_SPAN, CONVERGENCE_SPAN_QUICK, CONVERGENCE_STEPS, CONVERGENCE_STEPS_QUICK,
-                          CONVERGENCE_TOLERANCE_PERCENT, run_convergence)
+from .convergence import (CONVERGENCE_SPAN, CONVERGENCE_SPAN_QUICK, CONVERGENCE_STEPS,
+    CONVERGENCE_STEPS_QUICK, CONVERGENCE_TOLERANCE_PERCENT, run_convergence)
 from .plunge import run_plunge
 from .sensitivity import SENSITIVITY_INPUTS, run_sensitivity
 

@@ -10,8 +10,8 @@ import time
 
 from .. import __version__, model
 from ..case import Case
-from ..results import write_json
-from ..validation import case_path
+from ..runs.results import write_json
+from ..tools.thesis_comparison import case_path
 
 STUDIES = ("sensitivity", "convergence", "plunge")
 
@@ -28,7 +28,7 @@ def bundled_case(name: str) -> str:
 
 
 def engine_for(case: Case):
-    from ..engine import Engine
+    from ..engine.taichi_engine import Engine
 
     return Engine(arch=case.engine.arch, precision=case.engine.precision, threads=case.engine.threads)
 
@@ -71,7 +71,7 @@ def finish(summary: dict, out_dir, t0, figures, pdf) -> dict:
     summary["wall_time_s"] = time.perf_counter() - t0
     write_json(Path(out_dir) / "summary.json", summary)
     if figures:
-        from ..study_plots import study_figures
+        from ..figures.studies import study_figures
 
         summary["figures"] = [str(p) for p in study_figures(out_dir, pdf=pdf)]
         write_json(Path(out_dir) / "summary.json", summary)

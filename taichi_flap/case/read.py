@@ -7,9 +7,11 @@ import math
 
 import numpy as np
 
-from .. import model, strict_yaml
-from ..options import INDUCED_FLOW_BOOLEANS, OPTION
-from .schema import INDUCTION_KEYS, MODEL_KEYS, MOMENTUM_KEYS, PAIR_NAMES, REQUIRED, RESOLUTION_KEYS, WING_KEYS
+from .. import model
+from . import strict_yaml
+from ..model.options import INDUCED_FLOW_BOOLEANS, OPTION
+from .schema import (INDUCTION_KEYS, MODEL_KEYS, MOMENTUM_KEYS, PAIR_NAMES, REQUIRED, RESOLUTION_KEYS,
+    WING_KEYS)
 
 
 class CaseError(Exception):

@@ -21,7 +21,7 @@ import time
 
 import yaml
 
-from .results import read_json, write_json
+from ..runs.results import read_json, write_json
 
 EXECUTOR_NAMES = ("in_process", "processes", "dask")
 COMPARED = ("optimum_kinematics", "lift_to_weight", "thrust_to_weight", "power_to_weight_W_per_kg", "search_grid",
@@ -31,7 +31,7 @@ COMPARED = ("optimum_kinematics", "lift_to_weight", "thrust_to_weight", "power_t
 def case_with(path, settings, out_dir):
     """The case file with `key.sub=value` settings applied (values read as YAML), written to
     out_dir/case.yaml and loaded from there."""
-    from .case import load_case
+    from ..case import load_case
 
     data = yaml.safe_load(Path(path).read_text())
     for item in settings:

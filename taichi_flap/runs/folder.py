@@ -37,7 +37,7 @@ import tempfile
 
 import numpy as np
 
-from .strict_yaml import one_line
+from ..case.strict_yaml import one_line
 
 LOCK_NAME = ".lock"
 RECORD_NAME = "run.json"
@@ -245,7 +245,7 @@ def read_json(path) -> dict:
 def read_checkpoint(path, case_fingerprint, n_particles, n_dims):
     """(SwarmState, extra) of a checkpoint, checked: readable, written for this case and settings
     (the fingerprint stored in it), for this swarm, and finite."""
-    from . import pso
+    from ..optimise import pso
 
     path = Path(path)
     if not path.is_file():

@@ -25,16 +25,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .kinematic_forms import (
-    ANGLE_SYMBOLS,
-    ANGLES,
-    DEG,
-    FIELD_ANGLE_TERMS,
-    cos_sin_to_amplitude_phase,
-    evaluate_fourier_phase,
-    fit_fourier,
-    thesis_angles_deg,
-)
+from ..model.kinematic_forms import (ANGLE_SYMBOLS, ANGLES, DEG, FIELD_ANGLE_TERMS,
+    cos_sin_to_amplitude_phase, evaluate_fourier_phase, fit_fourier, thesis_angles_deg)
 
 DEFAULT_GRID = 200  # uniform phases of the 14-parameter fit to the Fourier series
 
@@ -446,7 +438,7 @@ def run(args) -> int:
     out.write_text(snippet)
     print(f"wrote {out}")
     if args.json:
-        from .results import write_json
+        from ..runs.results import write_json
 
         write_json(args.json, {f.name: {"parameters_14": f.parameters_14, "fourier_cos_sin_deg": f.fourier,
                                         "errors_deg": f.errors} for f in fits})

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import reference
+from ..engine import reference
 
 SNAPSHOTS = (0.0, 0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875)  # t/T of the snapshots
 

@@ -10,9 +10,9 @@ import sys
 
 import numpy as np
 
-from . import model
-from .options import ARCHES, OPTION, PRECISIONS
-from .parameters import FORM_FOURIER, FORM_PARAMETERS_14, PARAMETERS_14
+from .. import model
+from ..model.options import ARCHES, OPTION, PRECISIONS
+from ..model.parameters import FORM_FOURIER, FORM_PARAMETERS_14, PARAMETERS_14
 
 _TAICHI_STATE: dict = {}
 
@@ -66,7 +66,7 @@ class Engine:
         self.arch = state["actual_arch"]
         self.precision = precision
         self._dtype = state["dtype"]
-        from .kernels import bemt, momentum
+        from ..kernels import bemt, momentum
         if bemt.REAL != (ti.f64 if precision == "f64" else ti.f32):  # its structs take the type at import
             raise RuntimeError("taichi_flap.kernels was imported before ti.init; import it after the Engine")
         self._bemt = bemt

@@ -14,12 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import plot_style as ps
-from .parameters import PARAMETERS
-from .plot_style import DPI, STYLE, WITH, WITHOUT  # noqa: F401  (re-exported: notebook, study_plots)
-from .checks import bounds_of, on_bounds  # noqa: F401  (on_bounds: re-exported)
-from .outputs import ITERATION_HISTORY, SPANWISE, SWEEP_TABLE, TIME_HISTORY
-from .results import read_csv, read_json
+from . import style as ps
+from ..model.parameters import PARAMETERS
+from .style import DPI, STYLE, WITH, WITHOUT  # noqa: F401  (re-exported: notebook, study_plots)
+from ..runs.checks import bounds_of, on_bounds  # noqa: F401  (on_bounds: re-exported)
+from ..runs.names import ITERATION_HISTORY, SPANWISE, SWEEP_TABLE, TIME_HISTORY
+from ..runs.results import read_csv, read_json
 
 def load_run(run_dir, table=TIME_HISTORY):
     """A run folder's path, its summary.json and one of its CSV tables."""

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from .parameters import I_FLAPPING_AMPLITUDE, I_PITCHING_AMPLITUDE, I_WEAVING_AMPLITUDE, N_PARAMETERS
+from ..model.parameters import I_FLAPPING_AMPLITUDE, I_PITCHING_AMPLITUDE, I_WEAVING_AMPLITUDE, N_PARAMETERS
 
 # Speed of sound in the model's air (rho = 1.225 kg/m^3 is the ISA sea-level density, 15 degC).
 SPEED_OF_SOUND_M_S = 340.3

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import GRAVITY, Insect, FlightCondition, body_drag
+from .insect import GRAVITY, Insect, FlightCondition, body_drag
 
 DEFAULT_OBJECTIVES = {"hover": "min_power", "level": "min_power", "accelerating": "max_excess_force"}
 FLIGHT_MODES = tuple(DEFAULT_OBJECTIVES)  # the optimisation modes of a case

@@ -13,7 +13,7 @@ import re
 
 import numpy as np
 
-from .case.validate import CaseError
+from .read import CaseError
 
 # A case name becomes a folder name (runs/<name>, a sweep's <name>_V_1): letters, digits and
 # . _ + -, not starting with a dot, so that it can never name a path outside its folder.
@@ -54,7 +54,7 @@ def check_mapping(path, data: dict, mode: str):
 
 def check_sweep_values(path, key, values, check):
     """Sweep values: numbers, each allowed for `key` by its own `check`, no two equal."""
-    from .case.validate import typed
+    from .read import typed
 
     if not isinstance(values, list) or not values:
         raise CaseError(path, f"sweep.{key}", "must be a non-empty list of numbers")
@@ -97,7 +97,7 @@ def check_case(case):
 
 
 def _free_parameters(case) -> int:
-    from .optimisation import ParameterSpace
+    from ..runs.optimisation import ParameterSpace
 
     return len(ParameterSpace(case.optimise, case.n_pairs, case.layouts).free)
 
@@ -109,7 +109,7 @@ def swarm_size(case) -> int:
 
 
 def _check_chord_on_grid(path, case, grids):
-    from . import model
+    from .. import model
 
     for name, wing in zip(("wing", "hindwing"), case.insect.pairs):
         # lengths far beyond any insect's over- or underflow in the derived geometry (area s c,

@@ -35,8 +35,8 @@ import time
 
 import numpy as np
 
-from . import model
-from .parameters import ANGLE_PARAMETERS, DEG, I_WEAVING_SHAPE_K, N_PARAMETERS
+from .. import model
+from ..model.parameters import ANGLE_PARAMETERS, DEG, I_WEAVING_SHAPE_K, N_PARAMETERS
 
 FLOPS_KINEMATICS_PER_STEP = 1500  # 4 angle sets (~156 each) + 4 span directions (~210 each) + FD
 FLOPS_FRAMES_PER_STEP = 400  # T, R_beta, Q, omega, back-rotations, moments and power per step
@@ -99,11 +99,11 @@ def _median_time(fn, repeats: int) -> float:
 
 def run(n_particles=140, n_span=100, n_time=1000, repeats=5, ref_particles=4, ref_repeats=1,
         arch="cpu", precision="f64", threads=None) -> dict:
-    from .engine import Engine
-    from . import reference
+    from ..engine.taichi_engine import Engine
+    from ..engine import reference
 
     engine = Engine(arch=arch, precision=precision, threads=threads)
-    from .kernels import bemt, stages
+    from ..kernels import bemt, stages
 
     insect, flight, opts = hawkmoth(), model.FlightCondition(0.0), model.ModelOptions()
     thesis = model.ModelOptions(induced_flow="thesis")
@@ -245,7 +245,7 @@ def format_table(result) -> str:
 
 def main(argv=None) -> int:
     if argv and "--study" in argv:  # a study's wall time on each executor (taichi_flap.scaling)
-        from .scaling import main as study_main
+        from ..studies.executor_timing import main as study_main
 
         return study_main(argv)
     ap = argparse.ArgumentParser(prog="python -m taichi_flap bench", description=__doc__.split("\n")[0])
@@ -267,7 +267,7 @@ def main(argv=None) -> int:
                  args.arch, args.precision, args.threads)
     print(format_table(result))
     if args.json:
-        from .results import write_json
+        from ..runs.results import write_json
 
         write_json(args.json, result)
     return 0

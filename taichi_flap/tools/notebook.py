@@ -13,8 +13,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 import tempfile
 
-from .outputs import TIME_HISTORY
-from .results import read_csv, read_json
+from ..runs.names import TIME_HISTORY
+from ..runs.results import read_csv, read_json
 
 
 @dataclass
@@ -76,7 +76,7 @@ def describe(run: Run) -> str:
 
 
 def format_warnings(run: Run) -> str:
-    from .checks import format_warnings as fmt
+    from ..runs.checks import format_warnings as fmt
 
     if not run.summary:
         return "(no summary.json: no warnings to show)"
@@ -93,7 +93,7 @@ def figure_files(run: Run) -> list:
 def draw_missing(run: Run) -> list:
     """Where a run wrote no figures (--no-figures): draw the cycle figures of an evaluation (or
     of an optimisation's optimum) into a temporary folder; [] for other kinds."""
-    from . import plots
+    from ..figures import run_figures as plots
 
     source = run.dir if run.kind == "evaluation" else run.dir / "optimum"
     if run.kind not in ("evaluation", "optimisation") or not (source / TIME_HISTORY).is_file():
@@ -108,14 +108,14 @@ _ENGINE = {}
 
 def _engine():
     if "engine" not in _ENGINE:
-        from .engine import Engine
+        from ..engine.taichi_engine import Engine
 
         _ENGINE["engine"] = Engine(arch="cpu", precision="f64")
     return _ENGINE["engine"]
 
 
 def _case_file(summary) -> Path:
-    from .validation import case_path
+    from .thesis_comparison import case_path
 
     given = summary.get("case_file")
     if given:
@@ -143,9 +143,9 @@ def case_of(run: Run, changes=None):
     value in case units}) applied; at the run's speed and resolution."""
     import numpy as np
 
-    from . import model
-    from .case import load_case
-    from .parameters import PARAMETERS, to_si
+    from .. import model
+    from ..case import load_case
+    from ..model.parameters import PARAMETERS, to_si
 
     kin = kinematics_of(run)
     if any(any(isinstance(v, dict) or k == "form" for k, v in sub.items()) for sub in kin.values()):
@@ -170,7 +170,7 @@ def case_of(run: Run, changes=None):
 
 
 def _figures(case, engine) -> dict:
-    from .evaluation import evaluate_case, figures_of
+    from ..runs.evaluation import evaluate_case, figures_of
 
     on, off = evaluate_case(case, engine, histories=False)
     f = figures_of(on if case.options.induced_flow else off)

@@ -27,11 +27,11 @@ import uuid
 
 import numpy as np
 
-from . import __version__
+from .. import __version__
 from .executors import Outcome, StudyProgress, Task
-from .outputs import flat_by_pair
-from .pso import load_checkpoint
-from .results import read_json, write_csv, write_json
+from ..runs.names import flat_by_pair
+from ..optimise.pso import load_checkpoint
+from ..runs.results import read_json, write_csv, write_json
 
 # keys of `optimise` that say how and how often a run is done, not what one run computes: a
 # task's fingerprint leaves them out, so a finished seed is kept when executor or seeds change
@@ -120,7 +120,7 @@ def finished(out_dir) -> bool:
 def run_tasks(tasks, executor, stream=None) -> list:
     """Run the tasks that are not finished before (with --resume: a folder holding this task's
     finished run is kept), with one progress display on stderr; outcomes in the order of tasks."""
-    from .optimisation import holds_run_of
+    from ..runs.optimisation import holds_run_of
 
     outcomes, todo = {}, []
     best = {}  # condition -> (rank, seed, summary) of the best finished seed so far
@@ -278,7 +278,7 @@ def write_multistart(folder, ms, figures=True):
         cols[k] = np.array(p["values"])
     write_csv(folder / "multistart.csv", cols)
     if figures:
-        from .multistart_plots import seeds_figure
+        from ..figures.multistart import seeds_figure
 
         seeds_figure(folder)
 
@@ -320,7 +320,7 @@ def run_multistart(case, out_dir, engine=None, resume=False, executor=None, figu
                    replace=False) -> dict:
     """A single optimisation case over its seeds: DIR/seed_N per seed, DIR/summary.json. The folder
     is claimed first (refused when used, unless resume or replace; run_folder.claim)."""
-    from . import run_folder
+    from ..runs import folder as run_folder
 
     with run_folder.claim(out_dir, resume=resume, replace=replace):
         if not resume:
@@ -340,7 +340,7 @@ def _multistart_into(case, out_dir, engine, resume, executor, figures, stream) -
 
 def main_multistart(case, out_dir, resume, figures=True, replace=False) -> int:
     """The CLI's multi-start: prints the table; exit 1 when a seed failed."""
-    from .engine import Engine
+    from ..engine.taichi_engine import Engine
 
     engine = None
     if case.optimise.executor == "in_process":

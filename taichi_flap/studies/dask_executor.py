@@ -26,9 +26,9 @@ from pathlib import Path
 
 from distributed import Client, Event, LocalCluster, WorkerPlugin, wait
 
-from .case import CaseError
+from ..case import CaseError
 from .executors import StudyInterrupted, outcome_of, run_task, warm_up
-from .results import atomic_write_bytes
+from ..runs.results import atomic_write_bytes
 
 SCHEDULER_ENV = "TAICHI_FLAP_SCHEDULER"
 

@@ -36,21 +36,13 @@ import math
 
 import numpy as np
 
-from . import momentum
-from .model import (
-    SECTION_LIFT_SLOPE,
-    GRAVITY,
-    WINGS_PER_PAIR,
-    FlightCondition,
-    Insect,
-    ModelOptions,
-    Resolution,
-    Wing,
-)
-from .options import DICKINSON_1999_DRAG, DICKINSON_1999_LIFT, SINUSOIDAL_DRAG, SINUSOIDAL_LIFT
-from .kinematic_forms import fourier_series
-from .parameters import (FORM_FOURIER, I_FREQUENCY, I_STROKE_PLANE, PARAMETERS, PARAMETERS_14,
-                         SERIES_SYMBOLS, PairLayout)
+from . import reference_momentum as momentum
+from ..model.insect import (SECTION_LIFT_SLOPE, GRAVITY, WINGS_PER_PAIR, FlightCondition, Insect,
+    ModelOptions, Resolution, Wing)
+from ..model.options import DICKINSON_1999_DRAG, DICKINSON_1999_LIFT, SINUSOIDAL_DRAG, SINUSOIDAL_LIFT
+from ..model.kinematic_forms import fourier_series
+from ..model.parameters import (FORM_FOURIER, I_FREQUENCY, I_STROKE_PLANE, PARAMETERS, PARAMETERS_14,
+    SERIES_SYMBOLS, PairLayout)
 
 __all__ = ["evaluate", "evaluate_pair", "wing_geometry", "parameter_columns", "kinematics", "flow_state",
            "blade_flow", "force_coefficients", "solve_induction", "induction", "momentum_induction", "aero_forces",

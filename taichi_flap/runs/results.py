@@ -7,7 +7,7 @@ import json
 
 import numpy as np
 
-from .run_folder import atomic_write_bytes  # noqa: F401 (re-exported: the writers' one atomic write)
+from .folder import atomic_write_bytes  # noqa: F401 (re-exported: the writers' one atomic write)
 
 
 def _jsonable(x):

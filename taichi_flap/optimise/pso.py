@@ -81,7 +81,7 @@ from typing import Callable, Mapping, Optional
 
 import numpy as np
 
-from .run_folder import atomic_file
+from ..runs.folder import atomic_file
 
 CHI = 0.7298  # alpha_pso, constriction coefficient (Eq. 3-45)
 PHI_HALF = 1.4961  # beta_pso = psi_pso / 2, psi_pso = 2.9922 (Eq. 3-45)

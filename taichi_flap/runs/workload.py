@@ -47,7 +47,7 @@ def estimate(case) -> Workload:
     if case.optimise is None:
         calls = evaluation_calls(case)
         return Workload(calls * full, "resolution", f"{calls} evaluations on the {_grid(case.resolution)} grid")
-    from .case_rules import swarm_size
+    from ..case.rules import swarm_size
 
     o = case.optimise
     search = o.search_resolution or case.resolution
@@ -72,7 +72,7 @@ def _duration(seconds: float) -> str:
 
 def check(case, allow_large=False) -> Workload:
     """The case's workload; refused (CaseError) beyond LIMIT_ELEMENT_STEPS unless allow_large."""
-    from .case import CaseError
+    from ..case import CaseError
 
     w = estimate(case)
     if w.element_steps > LIMIT_ELEMENT_STEPS and not allow_large:

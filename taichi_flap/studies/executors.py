@@ -29,8 +29,8 @@ import time
 import traceback
 from typing import Any, Callable
 
-from . import run_folder
-from .results import read_json, write_json
+from ..runs import folder as run_folder
+from ..runs.results import read_json, write_json
 
 TASK_FILE = "task.json"  # which study (token) last ran this folder's task, where and when
 LOG_FILE = "progress.log"
@@ -79,7 +79,7 @@ _LOCK = threading.RLock()
 
 def process_engine(arch="cpu", precision="f64", threads=None):
     """This process's Engine, created on first use and kept (Taichi is initialised once)."""
-    from .engine import Engine
+    from ..engine.taichi_engine import Engine
 
     with _LOCK:
         if "engine" not in _PROCESS:
@@ -95,8 +95,8 @@ def process_engine(arch="cpu", precision="f64", threads=None):
 def warm_up(case, threads=None):
     """Initialise Taichi and compile (or load from the offline cache) the kernels of `case` with one
     evaluation on a 1 x 3 grid, so that the tasks of a worker pay no init or compile."""
-    from . import model
-    from .optimisation import plan_search
+    from .. import model
+    from ..runs.optimisation import plan_search
 
     with _LOCK:
         engine = process_engine(case.engine.arch, case.engine.precision, threads)
@@ -143,8 +143,8 @@ def run_task(task: Task, engine=None, should_stop=None) -> dict:
 
 
 def _run_task_in(task, out, engine, should_stop, t0) -> dict:
-    from .optimisation import holds_run_of, run_optimisation
-    from . import pso
+    from ..runs.optimisation import holds_run_of, run_optimisation
+    from ..optimise import pso
 
     checkpoint = out / "checkpoint.npz"
     marker = out / TASK_FILE
@@ -267,7 +267,7 @@ def make_executor(case, engine=None):
         except ModuleNotFoundError as err:
             if err.name not in ("dask", "distributed"):
                 raise
-            from .case import CaseError
+            from ..case import CaseError
 
             raise CaseError(case.path, "optimise.executor", "'dask' needs the dask and distributed packages: "
                             'pip install "taichi_flap[dask]"') from None

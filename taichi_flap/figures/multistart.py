@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .plots import _plt, _save
-from .results import read_json
+from .run_figures import _plt, _save
+from ..runs.results import read_json
 
 
 def seeds_figure(folder, pdf=False):

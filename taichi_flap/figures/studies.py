@@ -13,11 +13,11 @@ from matplotlib.colors import LogNorm
 from matplotlib.ticker import FormatStrFormatter, NullFormatter
 import numpy as np
 
-from . import plot_style as ps
-from .parameters import PARAMETERS
-from .plot_style import pyplot as _plt
-from .plots import _save, load_run
-from .results import read_json
+from . import style as ps
+from ..model.parameters import PARAMETERS
+from .style import pyplot as _plt
+from .run_figures import _save, load_run
+from ..runs.results import read_json
 
 WITH = dict(ps.WITH, color="C0")  # with induced flow: solid
 WITHOUT = dict(ps.WITHOUT, color="C0")  # without: dotted

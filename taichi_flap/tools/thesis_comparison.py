@@ -4,10 +4,10 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-from . import model
-from .case import load_case
-from .evaluation import evaluate_case, figures_of
-from .options import OPTIONS
+from .. import model
+from ..case import load_case
+from ..runs.evaluation import evaluate_case, figures_of
+from ..model.options import OPTIONS
 
 # Thesis values: Table 3-6 (present result), Table 4-3 (with / without induced flow), Table 4-4
 TABLE_3_6 = {"lift_to_weight": 1.03, "power_total": 47.44, "mean_lift_coefficient": 1.57,

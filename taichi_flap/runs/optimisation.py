@@ -22,13 +22,15 @@ import time
 
 import numpy as np
 
-from . import __version__, model, pso, run_folder
-from .case import PAIR_NAMES, Case, kinematics_to_case_units
+from .. import __version__, model
+from ..optimise import pso
+from . import folder as run_folder
+from ..case import PAIR_NAMES, Case, kinematics_to_case_units
 from .checks import optimisation_warnings
 from .evaluation import run_evaluation, settings_of
-from .flight import DEFAULT_OBJECTIVES, FlightMode, body_drag_to_weight
-from .outputs import ITERATION_HISTORY
-from .parameters import BY_NAME, I_FREQUENCY, PARAMETERS_14
+from ..model.flight import DEFAULT_OBJECTIVES, FlightMode, body_drag_to_weight
+from .names import ITERATION_HISTORY
+from ..model.parameters import BY_NAME, I_FREQUENCY, PARAMETERS_14
 from .results import write_csv, write_json
 
 HISTORY_COLUMNS = ("iteration", "evaluations", "wall_time_s", "best_cost", "best_violation", "best_feasible",
@@ -40,7 +42,7 @@ HISTORY_COLUMNS = ("iteration", "evaluations", "wall_time_s", "best_cost", "best
 
 def objective_figures(lift_to_weight, thrust_to_weight, power_to_weight, speed) -> dict:
     """eta = T V / P (Eq. 3-47; 0 in hover) and F_a (Eq. 3-52) of the best, whatever the objective."""
-    from .flight import excess_force, propulsive_efficiency
+    from ..model.flight import excess_force, propulsive_efficiency
 
     return {"best_propulsive_efficiency": float(propulsive_efficiency(thrust_to_weight, power_to_weight, speed)),
             "best_specific_excess_force": float(excess_force(lift_to_weight, thrust_to_weight))}
@@ -397,7 +399,7 @@ def write_history(out_dir, history):
 def draw_figures(out_dir):
     """figures/convergence.png and optimum_kinematics.png of a finished run folder (the optimum's
     cycle figures are drawn by run_evaluation into the same folder)."""
-    from .plots import convergence_figure, optimum_kinematics_figure
+    from ..figures.run_figures import convergence_figure, optimum_kinematics_figure
 
     convergence_figure(out_dir)
     optimum_kinematics_figure(out_dir)

@@ -20,10 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, run_folder
-from .checks import sweep_warnings
-from .outputs import SWEEP_TABLE, pair_prefix
-from .results import write_csv, write_json
+from .. import __version__
+from ..runs import folder as run_folder
+from ..runs.checks import sweep_warnings
+from ..runs.names import SWEEP_TABLE, pair_prefix
+from ..runs.results import write_csv, write_json
 
 SWEEP_LABELS = {"speed_m_s": "V", "available_power_W_per_kg": "P"}
 
@@ -41,7 +42,7 @@ def condition_case(case, key, value):
     """The case with one sweep value applied (and the sweep itself removed), also in its raw
     mapping, so that a condition's fingerprint is that of the same single case: changing the other
     values of the sweep does not invalidate a finished condition."""
-    from .model import FlightCondition
+    from ..model.insect import FlightCondition
 
     raw = {k: (dict(v) if isinstance(v, dict) else v) for k, v in case.raw.items() if k != "sweep"}
     if key == "speed_m_s":
@@ -67,7 +68,7 @@ def run_sweep(case, out_dir, engine=None, resume=False, executor=None, figures=T
 def _sweep_into(case, out_dir: Path, engine, resume, executor, figures) -> dict:
     from .executors import make_executor
     from .multistart import (condition_columns, is_multistart, multistart_summary, plan, rank, run_tasks,
-                             write_multistart)
+        write_multistart)
 
     conditions = [(value_label(key, value), key, value, condition_case(case, key, value))
                   for key, value in case.sweep]
@@ -97,11 +98,11 @@ def _sweep_into(case, out_dir: Path, engine, resume, executor, figures) -> dict:
     if rows:
         write_csv(out_dir / SWEEP_TABLE, {k: np.array([r.get(k, np.nan) for r in rows]) for k in rows[0]})
     if figures and rows:
-        from .plots import sweep_figures
+        from ..figures.run_figures import sweep_figures
 
         sweep_figures(out_dir)
         if is_multistart(case.optimise):
-            from .multistart_plots import sweep_seeds_figure
+            from ..figures.multistart import sweep_seeds_figure
 
             sweep_seeds_figure(out_dir)
     return summary
@@ -137,7 +138,7 @@ def condition_row(label, key, value, summary) -> dict:
 
 
 def main_sweep(case, out_dir, resume, figures=True, replace=False):
-    from .engine import Engine
+    from ..engine.taichi_engine import Engine
 
     engine = None
     if case.optimise.executor == "in_process":

@@ -13,11 +13,12 @@ import time
 
 import numpy as np
 
-from . import __version__, model, run_folder, spanwise
-from .case import PAIR_NAMES, Case, kinematics_to_case_units
+from .. import __version__, model
+from . import folder as run_folder, spanwise
+from ..case import PAIR_NAMES, Case, kinematics_to_case_units
 from .checks import evaluation_warnings, warning
-from .outputs import SPANWISE, TIME_HISTORY, pair_prefix
-from .parameters import FORM_PARAMETERS_14, I_STROKE_PLANE, I_WEAVING_PHASE
+from .names import SPANWISE, TIME_HISTORY, pair_prefix
+from ..model.parameters import FORM_PARAMETERS_14, I_STROKE_PLANE, I_WEAVING_PHASE
 from .results import write_csv, write_json
 
 SUMMARY_KEYS = ("lift_to_weight", "thrust_to_weight", "mean_lift_coefficient", "mean_drag_coefficient")
@@ -157,7 +158,7 @@ def _evaluate_into(case: Case, out_dir: Path, engine, figures, fig_dir) -> dict:
     spanwise.write(out_dir / SPANWISE, spanwise.distributions(case))
     write_json(out_dir / "summary.json", summary)
     if figures:
-        from .plots import evaluation_figures
+        from ..figures.run_figures import evaluation_figures
 
         summary_figs = evaluation_figures(out_dir, fig_dir=fig_dir)
         summary["figures"] = [str(p) for p in summary_figs]
@@ -179,7 +180,7 @@ def dimensional_figures(case: Case, result: dict, i: int = 0) -> dict:
 
 def flight_figures(case: Case, primary: dict, on: dict) -> dict:
     """3.5 figures (excess forces, efficiency), mean angle of attack per pair, phase relation."""
-    from .flight import body_drag_to_weight, derived_figures
+    from ..model.flight import body_drag_to_weight, derived_figures
 
     out = derived_figures(float(primary["lift_to_weight"][0]), float(primary["thrust_to_weight"][0]),
                           float(primary["power_total_per_kg"][0]), case.flight.speed,
@@ -253,7 +254,7 @@ def chord_sticks(case: Case, on: dict, pair: int) -> dict:
     towards the head (the flight direction), i.e. the weaving angle decreases for flight towards -y
     (increases for +y).
     """
-    from . import reference
+    from ..engine import reference
 
     params = np.asarray(split_pairs(case.parameters, case.pair_layouts)[pair], float)[None]
     kin = reference.kinematics(params, int(case.resolution.time_steps), case.options, case.pair_layouts[pair])
