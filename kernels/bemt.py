@@ -10,7 +10,7 @@ order (deterministic). A single wing pair is the same code with `n_pairs = 1` (a
 constant, so a single-pair run compiles no hindwing code).
 The contract is docs/MODEL.md; equation numbers are those of the thesis.
 
-The option codes of taichi_flap/options.py (packed by the engine in the order OPTION_SLOTS) arrive
+The option codes of taichi_flap/model/options.py (packed by the engine in the order OPTION_SLOTS) arrive
 in `opts` and are compared with its named codes under `ti.static`; the per-pair constants arrive
 in `wing_consts` (one row per pair, WING_CONSTANTS), the rest in `consts` (FLIGHT_CONSTANTS, then
 INDUCTION_CONSTANTS).
@@ -44,7 +44,7 @@ INDUCTION_CONSTANTS = ("tolerance", "tolerance_floor", "initial", "limit")
 C_RHO, C_SPEED, C_BODY_MASS, C_GRAVITY, C_NWING, C_TOL, C_FLOOR, C_A0, C_ALIM = range(
     len(FLIGHT_CONSTANTS) + len(INDUCTION_CONSTANTS))
 N_CONSTS = len(FLIGHT_CONSTANTS) + len(INDUCTION_CONSTANTS)
-# opts: the code of each option in OPTION_SLOTS (names of taichi_flap/options.py), then RUN_SLOTS
+# opts: the code of each option in OPTION_SLOTS (names of taichi_flap/model/options.py), then RUN_SLOTS
 OPTION_SLOTS = ("induced_flow", "tip_loss", "frame_order", "angle_of_attack", "flight_direction",
                 "power_pairing", "wing_inertia", "pitch_phase_sign", "derivatives", "slipstream_coupling",
                 "coefficients")
@@ -100,7 +100,7 @@ lanes_int = ti.types.vector(LANES, ti.i32)
 
 @ti.dataclass
 class Readings:
-    """The option codes (taichi_flap/options.py) of one run."""
+    """The option codes (taichi_flap/model/options.py) of one run."""
     induced_flow: ti.i32
     tip_loss: ti.i32
     frame_order: ti.i32

@@ -24,7 +24,7 @@ from .bemt import (LANES, M_AU_R, M_AV_R, M_BETA, M_COS, M_DETA, M_ETA, M_FY, M_
 MOMENTUM_CONSTANTS = ("wake_factor", "tolerance", "max_iterations", "disc_area", "induced_direction")
 MC_WAKE, MC_TOL, MC_MAXIT, MC_DISC, MC_DIRECTION = range(len(MOMENTUM_CONSTANTS))
 N_MCONSTS = len(MOMENTUM_CONSTANTS)
-# the ends of the bracket in the inflow angle, (pi/2)(1 - 1e-6) (as taichi_flap.momentum.BRACKET;
+# the ends of the bracket in the inflow angle, (pi/2)(1 - 1e-6) (as taichi_flap.engine.reference_momentum.BRACKET;
 # below pi/2 also in float32)
 BRACKET = 0.5 * PI * (1.0 - 1e-6)
 
@@ -156,7 +156,7 @@ def annulus_residuals(mstate: ti.template(), p, w, n_time, rk, c, r_hat, area, U
     return g
 
 
-# stages of one lane's solve (each lane follows taichi_flap.momentum.solve_annuli exactly)
+# stages of one lane's solve (each lane follows taichi_flap.engine.reference_momentum.solve_annuli exactly)
 AT_ZERO, AT_ESTIMATE, AT_END, STEPPING, FINISHED = range(5)
 
 

@@ -1,5 +1,5 @@
 """Stage kernel for the microbenchmarks: the kinematics of `evaluate_swarm` alone, with the same
-`ti.func`s (the other stages are timed as differences of whole evaluations, taichi_flap/bench.py).
+`ti.func`s (the other stages are timed as differences of whole evaluations, taichi_flap/tools/bench.py).
 
 It writes one checksum per (particle, step), so the compiler cannot drop the work."""
 import taichi as ti

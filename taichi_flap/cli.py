@@ -180,7 +180,7 @@ def _run_sweep(case, out_dir, args) -> int:
               f"P/W = {r['power_to_weight_W_per_kg']:.2f} W/kg{extra} ({r['wall_time_s']:.0f} s)")
     if any("seeds" in r for r in s["conditions"]):  # multi-start: the seeds of each condition
         from .studies.multistart import format_multistart
-        from .runs.results import read_json
+        from .runs.files import read_json
 
         for r in s["conditions"]:
             print(format_multistart(read_json(Path(out_dir) / r["label"] / "summary.json")))
@@ -194,7 +194,7 @@ def _run_sweep(case, out_dir, args) -> int:
 
 
 def _run_study(case, out_dir, args) -> int:
-    """A sweep or a multi-start: tasks run by the case's executor (taichi_flap.executors)."""
+    """A sweep or a multi-start: tasks run by the case's executor (taichi_flap.studies.executors)."""
     from .studies.executors import StudyInterrupted
     from .studies.multistart import main_multistart
 
@@ -293,7 +293,7 @@ def _validate(args) -> int:
         rows = validation_rows(_engine_for(EngineSettings()), res)
         print(format_rows(rows))
     if args.json:
-        from .runs.results import write_json
+        from .runs.files import write_json
 
         grid = res or model.Resolution(100, 1000)
         write_json(args.json, {"kind": "validation" if not args.options else "option_effects",

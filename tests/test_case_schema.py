@@ -1,4 +1,4 @@
-"""The case schema is generated from the declarations (taichi_flap.parameters, taichi_flap.options)
+"""The case schema is generated from the declarations (taichi_flap.model.parameters, taichi_flap.model.options)
 and the dataclass defaults: every parameter key is accepted within its declared range and refused
 outside it, every option value is accepted and a wrong one refused naming the allowed values, and a
 key left out takes its dataclass's default (case units converted by the declared factor)."""

@@ -5,7 +5,7 @@ import numpy as np
 import yaml
 
 from taichi_flap.cli import main
-from taichi_flap.runs.results import read_csv
+from taichi_flap.runs.files import read_csv
 from conftest import CASES
 
 

@@ -1,6 +1,6 @@
 """Steady coefficient models (`coefficients`, docs/MODEL.md section 8) against their published forms.
 
-Target: the formulas as published, written out here independently of taichi_flap/options.py;
+Target: the formulas as published, written out here independently of taichi_flap/model/options.py;
 tolerance 1e-12 relative (round-off of the same formula in another order)."""
 import math
 

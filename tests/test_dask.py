@@ -15,7 +15,7 @@ from taichi_flap.cli import main
 from taichi_flap.studies.executors import InProcessExecutor, LocalProcessExecutor, StudyInterrupted, warm_up
 from taichi_flap.studies.multistart import _circular_arc, multistart_summary, run_multistart
 from taichi_flap.figures.multistart import seeds_figure, sweep_seeds_figure
-from taichi_flap.runs.results import read_csv
+from taichi_flap.runs.files import read_csv
 from taichi_flap.studies.sweep import run_sweep
 from conftest import CASES
 
@@ -155,7 +155,7 @@ def test_interrupted_client_resumes_keeping_finished_tasks(tmp_path, engine, clu
 def test_a_failing_task_is_reported_with_its_condition(tmp_path, cluster, capsys):
     """V_5's folder cannot be made (a file is in the way): its task raises on the worker, it is
     reported with its condition, and V_4 finishes. (Resumed: a new run into a used folder is
-    refused before any task starts, taichi_flap.run_folder.claim.)"""
+    refused before any task starts, taichi_flap.runs.folder.claim.)"""
     case = study_case(tmp_path, sweep={"speed_m_s": [4.0, 5.0]})
     (tmp_path / "run").mkdir()
     (tmp_path / "run" / "V_5").write_text("in the way")
@@ -194,7 +194,7 @@ def test_without_dask_installed_the_case_names_the_extra(tmp_path, monkeypatch, 
 
     case = study_case(tmp_path, executor="dask", seeds=[1, 2])
     monkeypatch.setitem(sys.modules, "distributed", None)  # `import distributed` fails as if not installed
-    monkeypatch.delitem(sys.modules, "taichi_flap.dask_executor")
+    monkeypatch.delitem(sys.modules, "taichi_flap.studies.dask_executor")
     assert main([case.path, "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and 'pip install "taichi_flap[dask]"' in err and "optimise.executor" in err

@@ -114,7 +114,7 @@ def pointer_exists(path: str, name: str) -> bool:
 def test_model_md_points_at_kernel_and_reference_functions():
     pointers = implemented_in_pointers()
     files = {p for _, p, _ in pointers}
-    assert {"kernels/bemt.py", "taichi_flap/reference.py"} <= files, files
+    assert {"kernels/bemt.py", "taichi_flap/engine/reference.py"} <= files, files
     text = MODEL.read_text()
     # every model section from the wing geometry (§2) to the tandem wings (§12) names its functions
     for section in range(2, 13):
@@ -129,8 +129,8 @@ def test_pointer_check_can_fail():
     """The existence check rejects a name that is not there (so the test above can fail)."""
     assert pointer_exists("kernels/bemt.py", "evaluate_swarm")
     assert not pointer_exists("kernels/bemt.py", "no_such_kernel_function")
-    assert pointer_exists("taichi_flap/reference.py", "evaluate")
-    assert not pointer_exists("taichi_flap/reference.py", "no_such_reference_function")
+    assert pointer_exists("taichi_flap/engine/reference.py", "evaluate")
+    assert not pointer_exists("taichi_flap/engine/reference.py", "no_such_reference_function")
 
 
 def code_equation_numbers() -> dict:

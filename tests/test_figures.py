@@ -3,7 +3,7 @@ labelled, titled, no legend over plotted data; and the history columns the figur
 
 Run folders are made once per test session (conftest.runs) on tiny grids (8 x 60, a few PSO
 iterations); the figures are checked as drawn, before they are saved, by wrapping
-taichi_flap.plot_style.save.
+taichi_flap.figures.style.save.
 """
 import math
 
@@ -12,7 +12,7 @@ import pytest
 
 from conftest import CASES, tiny_case
 from taichi_flap.figures import style as plot_style, run_figures as plots, studies as study_plots
-from taichi_flap.runs.results import read_csv, read_json
+from taichi_flap.runs.files import read_csv, read_json
 
 def _data_points(fig):
     """Display coordinates of every plotted data point (lines and markers) of the figure."""

@@ -1,4 +1,4 @@
-"""`fit`: the 14-parameter and Fourier fits of measured angles (taichi_flap/fit.py).
+"""`fit`: the 14-parameter and Fourier fits of measured angles (taichi_flap/tools/fit.py).
 
 Validation target: ../shared/validation/wang_russell_2007/fit_14_parameters.json (the project's
 earlier 14-parameter fit of Wang & Russell 2007's dragonfly, RMS 3.1 / 1.5 / 3.3 deg fore,

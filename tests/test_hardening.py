@@ -14,6 +14,7 @@ import yaml
 
 from taichi_flap.runs import optimisation, folder as run_folder, workload
 from taichi_flap.optimise import pso
+from taichi_flap.runs import checkpoint, files
 from taichi_flap.case import strict_yaml
 from taichi_flap.case import CaseError, case_from_mapping, load_case
 from taichi_flap.cli import main
@@ -214,7 +215,7 @@ def test_a_used_folder_is_refused_or_replaced_whole(tmp_path, capsys):
     assert (foreign / "thesis.tex").read_text() == "keep me"
 
 
-HOLD_LOCK = ("import sys, time\nfrom taichi_flap.run_folder import claim\n"
+HOLD_LOCK = ("import sys, time\nfrom taichi_flap.runs.folder import claim\n"
              "with claim(sys.argv[1], replace=True):\n    print('held', flush=True)\n    time.sleep(120)\n")
 
 
@@ -259,7 +260,7 @@ def test_the_checkpoint_carries_the_fingerprint(tmp_path, engine):
     b = load_case(tiny_opt(tmp_path, name="b.yaml", seed=2))
     run_optimisation(a, tmp_path / "a", engine, figures=False)
     run_optimisation(b, tmp_path / "b", engine, figures=False)
-    extra = pso.load_checkpoint_extra(tmp_path / "a" / "checkpoint.npz")
+    extra = checkpoint.load_checkpoint_extra(tmp_path / "a" / "checkpoint.npz")
     assert extra["fingerprint"] == run_folder.fingerprint(a) and extra["history"].shape == (5, len(optimisation.HISTORY_COLUMNS))
     # run.json says seed 1, the checkpoint is seed 2's: refused (it was resumed silently before)
     (tmp_path / "a" / "checkpoint.npz").write_bytes((tmp_path / "b" / "checkpoint.npz").read_bytes())
@@ -290,9 +291,9 @@ def _flip(p):
 
 
 def _nan_position(p):
-    state = pso.load_checkpoint(p)
+    state = checkpoint.load_checkpoint(p)
     state.positions[0, 0] = np.nan
-    pso.save_checkpoint(p, state, pso.load_checkpoint_extra(p))
+    checkpoint.save_checkpoint(p, state, checkpoint.load_checkpoint_extra(p))
 
 
 def _cut_mid_row(p):
@@ -306,8 +307,8 @@ DAMAGE = {
     "checkpoint empty": ("checkpoint.npz", lambda p: p.write_bytes(b"")),
     "checkpoint random bytes": ("checkpoint.npz", lambda p: p.write_bytes(np.random.default_rng(1).bytes(3000))),
     "checkpoint NaN position": ("checkpoint.npz", _nan_position),
-    "checkpoint without its history": ("checkpoint.npz", lambda p: pso.save_checkpoint(
-        p, pso.load_checkpoint(p), {"fingerprint": pso.load_checkpoint_extra(p)["fingerprint"]})),
+    "checkpoint without its history": ("checkpoint.npz", lambda p: checkpoint.save_checkpoint(
+        p, checkpoint.load_checkpoint(p), {"fingerprint": checkpoint.load_checkpoint_extra(p)["fingerprint"]})),
     "run.json broken": ("run.json", _truncate),
     "run.json empty": ("run.json", lambda p: p.write_text("")),
 }
@@ -334,8 +335,8 @@ def test_damaged_resume_files_are_named(tmp_path, capsys, finished_run, name):
 
 
 def _one_row_short(p):  # as if stopped inside the callback of the checkpoint's iteration
-    extra = pso.load_checkpoint_extra(p)
-    pso.save_checkpoint(p, pso.load_checkpoint(p), {**extra, "history": extra["history"][:-1]})
+    extra = checkpoint.load_checkpoint_extra(p)
+    checkpoint.save_checkpoint(p, checkpoint.load_checkpoint(p), {**extra, "history": extra["history"][:-1]})
 
 
 @pytest.mark.parametrize("damage", [_cut_mid_row, lambda p: p.write_text(""), lambda p: p.unlink(), _one_row_short])
@@ -343,7 +344,7 @@ def test_history_csv_is_rebuilt_from_the_checkpoint(tmp_path, finished_run, dama
     """history.csv is a view: the checkpoint holds the rows, so a cut, empty or missing CSV, or a
     checkpoint one row short, resumes to the same history."""
     import shutil
-    from taichi_flap.runs.results import read_csv
+    from taichi_flap.runs.files import read_csv
 
     case, run = finished_run
     out = tmp_path / "run"
@@ -432,10 +433,10 @@ def test_sweep_labels_cannot_collide():
 def test_files_follow_the_umask(tmp_path, mask, mode):
     old = os.umask(mask)
     try:
-        run_folder.atomic_write_bytes(tmp_path / "a.json", b"{}")
+        files.atomic_write_bytes(tmp_path / "a.json", b"{}")
         state = pso.PSO(lambda X: (np.sum(X ** 2, axis=1), np.zeros(len(X))),
                         pso.Problem(lower=np.zeros(2), upper=np.ones(2)), max_iterations=1, seed=1).run().state
-        pso.save_checkpoint(tmp_path / "c.npz", state)
+        checkpoint.save_checkpoint(tmp_path / "c.npz", state)
     finally:
         os.umask(old)
     for name in ("a.json", "c.npz"):
@@ -471,7 +472,7 @@ def _stop_inside_the_search(case, out, sig, after_iteration):
 def test_kill_9_or_sigterm_then_resume_gives_the_same_optimum(tmp_path, engine, capsys):
     """Stopped in separate processes, resumed here with the CLI: the uninterrupted run's optimum,
     evaluations and history, bit for bit."""
-    from taichi_flap.runs.results import read_csv
+    from taichi_flap.runs.files import read_csv
 
     case = tiny_opt(tmp_path, iterations=24, search_resolution={"span_elements": 12, "time_steps": 80}, tolerance=0.0)
     reference = run_optimisation(load_case(case), tmp_path / "ref", engine, figures=False)

@@ -1,4 +1,4 @@
-"""The insect library (taichi_flap/insects/): sources, overrides, notices."""
+"""The insect library (taichi_flap/case/insects/): sources, overrides, notices."""
 import pytest
 import yaml
 

@@ -1,4 +1,4 @@
-"""The Fourier-series and time-series forms' math (taichi_flap/kinematic_forms.py)."""
+"""The Fourier-series and time-series forms' math (taichi_flap/model/kinematic_forms.py)."""
 import math
 
 import numpy as np

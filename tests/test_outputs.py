@@ -12,7 +12,7 @@ from conftest import CASES, ROOT, tiny_case
 from taichi_flap.model.options import OPTIONS
 from taichi_flap.runs.names import ITERATION_HISTORY, SPANWISE, SWEEP_TABLE, TIME_HISTORY
 from taichi_flap.model.parameters import PARAMETER_KEYS
-from taichi_flap.runs.results import read_csv
+from taichi_flap.runs.files import read_csv
 
 DOC = ROOT / "docs" / "OUTPUTS.md"
 PAIRS = ("forewing", "hindwing")

@@ -1,4 +1,4 @@
-"""Tests of the constriction ring-topology PSO (taichi_flap.pso; thesis 3.4.2, Eqs. 3-45, 3-46).
+"""Tests of the constriction ring-topology PSO (taichi_flap.optimise.pso; thesis 3.4.2, Eqs. 3-45, 3-46).
 
 Every run is seeded, so each test is deterministic; the budgets and tolerances below were chosen
 from measurements over several seeds (quoted in each test) so that a test does not depend on a
@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from taichi_flap.optimise import pso
-from taichi_flap.optimise.pso import (PSO, Problem, SwarmState, better, load_checkpoint, optimise,
-    save_checkpoint)
+from taichi_flap.optimise.pso import PSO, Problem, SwarmState, better, optimise
+from taichi_flap.runs.checkpoint import load_checkpoint, save_checkpoint, writer
 
 
 # ----------------------------------------------------------------------------------------------
@@ -66,7 +66,7 @@ def plateau(X):
 
 def state_fields_equal(a: SwarmState, b: SwarmState):
     """Bit-for-bit equality of two states (all fields but the informative wall time)."""
-    for name in pso._ARRAY_FIELDS:
+    for name in pso.STATE_ARRAYS:
         x, y = getattr(a, name), getattr(b, name)
         assert x.dtype == y.dtype and np.array_equal(x, y), name
     assert a.global_best_cost == b.global_best_cost
@@ -174,7 +174,7 @@ def test_resume_from_checkpoint_is_bit_identical(tmp_path, objective, problem, o
 
     # B: stop at 17 (max_iterations), resume with the full budget
     path_b = tmp_path / "b.npz"
-    first = PSO(objective, problem, seed=3, **{**options, "max_iterations": 17}, checkpoint_path=path_b).run()
+    first = PSO(objective, problem, seed=3, **{**options, "max_iterations": 17}, on_checkpoint=writer(path_b)).run()
     assert first.stop_reason == "max_iterations" and load_checkpoint(path_b).iteration == 17
     resumed = PSO(objective, problem, seed=12345, **options).run(load_checkpoint(path_b))  # seed ignored
     results_equal(full, resumed)
@@ -196,7 +196,7 @@ def test_resume_from_checkpoint_is_bit_identical(tmp_path, objective, problem, o
         if info.iteration == 11:  # periodic checkpoints: every 5 iterations
             assert load_checkpoint(path_c).iteration == 10
 
-    interrupted = PSO(interrupting, problem, seed=3, checkpoint_path=path_c, checkpoint_every=5,
+    interrupted = PSO(interrupting, problem, seed=3, on_checkpoint=writer(path_c), checkpoint_every=5,
                       callback=callback, **options).run()
     assert interrupted.interrupted and interrupted.stop_reason == "interrupted"
     assert interrupted.iterations == 23 and seen == list(range(24))

@@ -11,7 +11,7 @@ import yaml
 from taichi_flap import model, studies
 from taichi_flap.case import load_case
 from taichi_flap.cli import main as cli_main
-from taichi_flap.runs.results import read_csv
+from taichi_flap.runs.files import read_csv
 from conftest import CASES
 
 PNG = b"\x89PNG\r\n\x1a\n"

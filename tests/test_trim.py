@@ -1,4 +1,4 @@
-"""Body drag, trim and the flight modes (docs/MODEL.md section 14, taichi_flap/flight.py).
+"""Body drag, trim and the flight modes (docs/MODEL.md section 14, taichi_flap/model/flight.py).
 
 Targets are the formulas themselves (parasite drag 1/2 rho V^2 S C_D, the trim bands of each mode);
 tolerances are round-off (1e-12 relative) unless stated beside the assert."""

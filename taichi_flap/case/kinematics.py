@@ -1,6 +1,6 @@
 """One wing pair's kinematics in a case: the form (`form:`), its keys and their checks.
 
-- `parameters_14` (the default): the 14 keys of taichi_flap.parameters.PARAMETERS; offsets and
+- `parameters_14` (the default): the 14 keys of taichi_flap.model.parameters.PARAMETERS; offsets and
   phases default to 0; the field's names (parameters.FIELD_ALIASES, e.g. `stroke_amplitude_deg`,
   peak to peak) are accepted and converted;
 - `fourier`: `frequency_hz`, `stroke_plane_angle_deg` and one block per angle,
@@ -11,7 +11,7 @@
   an angle without a block stays 0;
 - `time_series`: `table:` (a CSV file, relative to the case file, or a mapping of columns) of the
   angles over one cycle, `stroke_plane_angle_deg`, and `frequency_hz` unless the table's time is
-  in seconds (the cycle is taken from the table, taichi_flap.kinematic_forms.one_cycle).
+  in seconds (the cycle is taken from the table, taichi_flap.model.kinematic_forms.one_cycle).
 
 In an optimisation every value may be [lower, upper] (free) instead of a number (fixed).
 Errors are collected (`errors`, a list of CaseError) so that a case reports all of them at once.
@@ -25,7 +25,8 @@ import numpy as np
 from ..model import kinematic_forms
 from ..model.parameters import (BY_KEY, FIELD_ALIASES, FORM, FORM_FOURIER, I_FREQUENCY, I_STROKE_PLANE,
     PARAMETERS, SERIES_ANGLES, SERIES_FIELD_TERMS, SERIES_SYMBOLS, PairLayout)
-from .read import CaseError, checked, suggestion
+from .read import CaseError, checked, raise_all, suggestion
+from .schema import PAIR_NAMES
 
 FORM_KEY = "form"
 SERIES_BLOCKS = {angle: (f"{angle}_angle_deg", f"{field}_angle_deg", f"{sym}_deg")
@@ -265,7 +266,6 @@ def kernel_vector(layout: PairLayout, slots: dict) -> np.ndarray:
 def to_case_units(params, layouts) -> dict:
     """The kernels' vector of every pair (concatenated) -> {key: value in case units} per pair
     (one pair: the keys directly; two: 'forewing'/'hindwing'). Series come back as their blocks."""
-    from .schema import PAIR_NAMES
 
     params = np.asarray(params, dtype=float).ravel()
     out, col = {}, 0
@@ -289,3 +289,20 @@ def _series_mapping(layout, flat):
             block[second] = [flat[f"{angle}_{second}_{k}_deg"] for k in range(1, int(n) + 1)]
         out[SERIES_BLOCKS[angle][0]] = block
     return out
+
+
+def kinematics_from_mapping(path, data, prefix="kinematics") -> np.ndarray:
+    """One pair's kinematics (case units, any form) -> its parameter vector (SI)."""
+    errors = []
+    layout, slots = pair_slots(path, data, prefix, errors)
+    raise_all(errors)
+    return kernel_vector(layout, slots)
+
+
+def pair_kinematics_from_mapping(path, data, n_pairs, prefix="kinematics") -> np.ndarray:
+    """The kinematics of one or two pairs ('forewing:', 'hindwing:') -> the concatenated vectors (SI)."""
+    if n_pairs == 1:
+        return kinematics_from_mapping(path, data, prefix)
+    if not isinstance(data, dict) or set(data) != set(PAIR_NAMES):
+        raise CaseError(path, prefix, "with a hindwing, give the kinematics as 'forewing:' and 'hindwing:' mappings")
+    return np.concatenate([kinematics_from_mapping(path, data[n], f"{prefix}.{n}") for n in PAIR_NAMES])

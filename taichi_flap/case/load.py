@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from . import insects, strict_yaml
+from . import insects, rules as case_rules, strict_yaml
 from .. import model
 from .kinematics import kernel_vector, pair_slots
 from .schema import (BODY_KEYS, ENGINE_KEYS, FLIGHT_KEYS, INSECT_KEYS, INSECT_SECTIONS, MODES,
@@ -45,8 +45,6 @@ def load_case(path) -> Case:
 
 def case_from_mapping(path, data: dict) -> Case:
     """The validated case of a mapping read from the case file `path` (see load_case)."""
-    from . import rules as case_rules
-
     errors = []
 
     def attempt(fn, *args, default=None):
@@ -234,8 +232,6 @@ def sweep_from_mapping(path, sweep, mode) -> tuple:
     if not isinstance(sweep, dict) or len(sweep) != 1 or next(iter(sweep)) not in SWEEP_KEYS:
         raise CaseError(path, "sweep", "must be a mapping of one key (" + ", ".join(SWEEP_KEYS) +
                         ") to a list of values")
-    from . import rules as case_rules
-
     key, values = next(iter(sweep.items()))
     values = case_rules.check_sweep_values(path, key, values, {**FLIGHT_KEYS, **OPTIMISE_KEYS}[key].check)
     return tuple((key, float(v)) for v in values)

@@ -10,7 +10,7 @@ import numpy as np
 from .. import model
 from . import strict_yaml
 from ..model.options import INDUCED_FLOW_BOOLEANS, OPTION
-from .schema import (INDUCTION_KEYS, MODEL_KEYS, MOMENTUM_KEYS, PAIR_NAMES, REQUIRED, RESOLUTION_KEYS,
+from .schema import (INDUCTION_KEYS, MODEL_KEYS, MOMENTUM_KEYS, REQUIRED, RESOLUTION_KEYS,
     WING_KEYS)
 
 
@@ -128,7 +128,7 @@ def checked(path, key, value, kind, check, what=""):
 
 
 def seed_list(path, key, data) -> tuple:
-    """optimise.seeds: a non-empty list of distinct integer seeds (taichi_flap.multistart)."""
+    """optimise.seeds: a non-empty list of distinct integer seeds (taichi_flap.studies.multistart)."""
     if not isinstance(data, list) or not data:
         raise CaseError(path, key, f"must be a non-empty list of integer seeds, got {data!r}")
     seeds = tuple(typed(path, key, v, "int") for v in data)
@@ -222,20 +222,3 @@ def coefficient_table(path, key, data) -> model.CoefficientTable:
 
 # ---------------------------------------------------------------------------------------------
 # Kinematic parameters: given values, or bounds of an optimisation (the forms: case/kinematics.py)
-def kinematics_from_mapping(path, data, prefix="kinematics") -> np.ndarray:
-    """One pair's kinematics (case units, any form) -> its parameter vector (SI)."""
-    from .kinematics import kernel_vector, pair_slots
-
-    errors = []
-    layout, slots = pair_slots(path, data, prefix, errors)
-    raise_all(errors)
-    return kernel_vector(layout, slots)
-
-
-def pair_kinematics_from_mapping(path, data, n_pairs, prefix="kinematics") -> np.ndarray:
-    """The kinematics of one or two pairs ('forewing:', 'hindwing:') -> the concatenated vectors (SI)."""
-    if n_pairs == 1:
-        return kinematics_from_mapping(path, data, prefix)
-    if not isinstance(data, dict) or set(data) != set(PAIR_NAMES):
-        raise CaseError(path, prefix, "with a hindwing, give the kinematics as 'forewing:' and 'hindwing:' mappings")
-    return np.concatenate([kinematics_from_mapping(path, data[n], f"{prefix}.{n}") for n in PAIR_NAMES])

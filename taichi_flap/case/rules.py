@@ -13,7 +13,9 @@ import re
 
 import numpy as np
 
-from .read import CaseError
+from .. import model
+from .read import CaseError, typed
+from .space import ParameterSpace
 
 # A case name becomes a folder name (runs/<name>, a sweep's <name>_V_1): letters, digits and
 # . _ + -, not starting with a dot, so that it can never name a path outside its folder.
@@ -54,8 +56,6 @@ def check_mapping(path, data: dict, mode: str):
 
 def check_sweep_values(path, key, values, check):
     """Sweep values: numbers, each allowed for `key` by its own `check`, no two equal."""
-    from .read import typed
-
     if not isinstance(values, list) or not values:
         raise CaseError(path, f"sweep.{key}", "must be a non-empty list of numbers")
     out = []
@@ -97,8 +97,6 @@ def check_case(case):
 
 
 def _free_parameters(case) -> int:
-    from ..runs.optimisation import ParameterSpace
-
     return len(ParameterSpace(case.optimise, case.n_pairs, case.layouts).free)
 
 
@@ -109,8 +107,6 @@ def swarm_size(case) -> int:
 
 
 def _check_chord_on_grid(path, case, grids):
-    from .. import model
-
     for name, wing in zip(("wing", "hindwing"), case.insect.pairs):
         # lengths far beyond any insect's over- or underflow in the derived geometry (area s c,
         # aspect ratio s^2 / S, second moment c s^3, ...): their 4th powers must be finite numbers > 0

@@ -1,8 +1,8 @@
 """The keys of a case file, generated from the declarations.
 
 Nothing here restates a default, an allowed value or a parameter range:
-- the kinematics keys are those of taichi_flap.parameters (key, unit factor, range, integer values);
-- the `model:` keys are the options of taichi_flap.options (allowed values, the default first);
+- the kinematics keys are those of taichi_flap.model.parameters (key, unit factor, range, integer values);
+- the `model:` keys are the options of taichi_flap.model.options (allowed values, the default first);
 - every other section's keys are fields of the dataclass it fills (model.Wing, model.InductionSettings,
   model.Resolution, model.FlightCondition, model.Insect, EngineSettings, OptimiseSettings): a key's
   kind is its field's type and its default is the field's default converted to case units
@@ -201,7 +201,7 @@ SWEEP_KEYS = ("speed_m_s", "available_power_W_per_kg")
 
 
 # ---------------------------------------------------------------------------------------------
-# The kinematic parameters (taichi_flap.parameters) in case files
+# The kinematic parameters (taichi_flap.model.parameters) in case files
 def parameter_kind(p: parameters.KinematicParameter) -> str:
     return "int" if p.integer else "float"
 

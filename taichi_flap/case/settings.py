@@ -1,7 +1,7 @@
 """The settings of a case that are not physics (how to run, how to search) and the validated
 `Case` itself. The field defaults here are the defaults of the case keys (taichi_flap.case.schema
-reads them); the search defaults are the optimiser's (taichi_flap.pso) and the flight modes'
-(taichi_flap.flight)."""
+reads them); the search defaults are the optimiser's (taichi_flap.optimise.pso) and the flight modes'
+(taichi_flap.model.flight)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
@@ -13,7 +13,7 @@ from .. import model
 from ..optimise import pso
 from ..model.options import ARCHES, PRECISIONS  # engine.arch, engine.precision (declared once there)
 
-EXECUTORS = ("in_process", "processes", "dask")  # how a study runs its tasks (taichi_flap.executors)
+EXECUTORS = ("in_process", "processes", "dask")  # how a study runs its tasks (taichi_flap.studies.executors)
 
 
 @dataclass(frozen=True)
@@ -45,7 +45,7 @@ class OptimiseSettings:
     executor: str = EXECUTORS[0]  # sweeps, multi-start: run tasks in this process, local processes or Dask
     same_frequency: bool = True  # two pairs: the hindwing flaps at the forewing's frequency
     workers: int = 2  # executor "processes", or "dask" without a scheduler: local worker processes
-    # multi-start (taichi_flap.multistart) and Dask (taichi_flap.dask_executor, docs/SCALING.md)
+    # multi-start (taichi_flap.studies.multistart) and Dask (taichi_flap.studies.dask_executor, docs/SCALING.md)
     seeds: tuple | None = None  # one independent optimisation per seed
     restarts: int | None = None  # seeds seed, seed + 1, ..., seed + restarts - 1
     agreement_tolerance: float = 0.01  # seeds agree: objective within this (relative) of the best's

@@ -25,7 +25,7 @@ Entry point: :func:`evaluate`. One pair runs through the stages that mirror the 
 5. :func:`span_sums_and_power`  span sums, moments, L/W, T/W and power (Eqs. 3-20..3-24)
 6. :func:`reduce_cycle`         the cycle means (:func:`cycle_mean`, §11)
 
-Kinematic parameters are read by the symbols and indices of ``taichi_flap.parameters``; a pair
+Kinematic parameters are read by the symbols and indices of ``taichi_flap.model.parameters``; a pair
 whose kinematics are a Fourier series (``parameters.PairLayout``, form ``fourier`` or
 ``time_series``) has its angles and their exact rates from :func:`kinematic_forms.fourier_series`.
 """

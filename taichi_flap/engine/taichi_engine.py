@@ -2,7 +2,7 @@
 per-particle cycle means (and, on request, time histories of the first parameter set).
 
 `Engine.evaluate` has the same signature and returns the same keys as
-`taichi_flap.reference.evaluate`, so tests and benchmarks can put the two side by side.
+`taichi_flap.engine.reference.evaluate`, so tests and benchmarks can put the two side by side.
 """
 from __future__ import annotations
 
@@ -104,7 +104,7 @@ class Engine:
         return wing_consts, consts, self.option_codes(options, n_span)
 
     def option_codes(self, options, n_span: int = 1) -> np.ndarray:
-        """The kernels' `opts` array: the code of each option of taichi_flap/options.py in the order
+        """The kernels' `opts` array: the code of each option of taichi_flap/model/options.py in the order
         of bemt.OPTION_SLOTS, then the run settings (induction sweeps, histories off, 75 % element).
         Public so that stage kernels (bench) read the same packing as evaluate_swarm."""
         b = self._bemt
@@ -134,7 +134,7 @@ class Engine:
 
     # -- evaluation ----------------------------------------------------------------------------
     def evaluate(self, params, insect, flight, options, resolution, histories=False, layouts=None) -> dict:
-        """Cycle means (and histories of particle 0) of a batch, as taichi_flap.reference.evaluate.
+        """Cycle means (and histories of particle 0) of a batch, as taichi_flap.engine.reference.evaluate.
         layouts: one parameters.PairLayout per pair (default: the 14 parameters); each pair's
         columns are its layout's vector, the forewing's first."""
         b = self._bemt

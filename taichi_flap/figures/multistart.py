@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from .run_figures import _plt, _save
-from ..runs.results import read_json
+from ..runs.files import read_json
 
 
 def seeds_figure(folder, pdf=False):

@@ -1,6 +1,6 @@
 """Figures of a run folder, drawn only from what the run wrote (summary.json, time_history.csv,
 iteration_history.csv,
-sweep.csv and the sub-folders' summaries), in the one style of taichi_flap.plot_style.
+sweep.csv and the sub-folders' summaries), in the one style of taichi_flap.figures.style.
 
 Evaluation (and the optimum of an optimisation): forces.png (L/W, T/W), power.png, angle_of_attack.png,
 induction.png, angles.png, chord_sticks.png (the chord at the history station along its path, side
@@ -19,7 +19,7 @@ from ..model.parameters import PARAMETERS
 from .style import DPI, STYLE, WITH, WITHOUT  # noqa: F401  (re-exported: notebook, study_plots)
 from ..runs.checks import bounds_of, on_bounds  # noqa: F401  (on_bounds: re-exported)
 from ..runs.names import ITERATION_HISTORY, SPANWISE, SWEEP_TABLE, TIME_HISTORY
-from ..runs.results import read_csv, read_json
+from ..runs.files import read_csv, read_json
 
 def load_run(run_dir, table=TIME_HISTORY):
     """A run folder's path, its summary.json and one of its CSV tables."""
@@ -36,7 +36,7 @@ def _save(fig, path, pdf=False):
 
 
 def _pairs(h) -> list:
-    """[(column prefix, style key, label)] of the wing pairs in a history (taichi_flap.outputs:
+    """[(column prefix, style key, label)] of the wing pairs in a history (taichi_flap.runs.names:
     'forewing.' / 'hindwing.' for two pairs, no prefix for one)."""
     if "hindwing.weaving_angle_deg" in h:
         return [("forewing.", "fore", "forewing"), ("hindwing.", "hind", "hindwing")]

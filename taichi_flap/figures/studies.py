@@ -1,5 +1,5 @@
 """Figures of the model studies (taichi_flap.studies), drawn only from the study's run folder
-(summary.json and its CSV files), in the package style of taichi_flap.plot_style.
+(summary.json and its CSV files), in the package style of taichi_flap.figures.style.
 
 - sensitivity: figures/sensitivity.png (Figure 3-13), figures/reoptimised_kinematics.png (Figure 3-14)
 - convergence: figures/grid_convergence.png (Figure 3-7), figures/grid_candidates.png
@@ -17,7 +17,7 @@ from . import style as ps
 from ..model.parameters import PARAMETERS
 from .style import pyplot as _plt
 from .run_figures import _save, load_run
-from ..runs.results import read_json
+from ..runs.files import read_json
 
 WITH = dict(ps.WITH, color="C0")  # with induced flow: solid
 WITHOUT = dict(ps.WITHOUT, color="C0")  # without: dotted

@@ -1,7 +1,7 @@
 """Flight modes (thesis 3.4.1, 3.5): what is minimised and what is constrained.
 
 A mode turns the engine's per-particle figures into the (cost, violation) pair that the optimiser
-minimises under Deb's feasibility rule (taichi_flap.pso). Constraint violations are normalised so
+minimises under Deb's feasibility rule (taichi_flap.optimise.pso). Constraint violations are normalised so
 that each is dimensionless and comparable: a shortfall of L/W of 0.1 weighs like a power excess
 of 10 % of the available power.
 

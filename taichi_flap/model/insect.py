@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from .options import COEFFICIENT_TABLE_MAX_ROWS, OPTION, OPTIONS
-# The kinematic parameters are declared in taichi_flap.parameters (their order: docs/MODEL.md
+# The kinematic parameters are declared in taichi_flap.model.parameters (their order: docs/MODEL.md
 # section 1); N_PARAMETERS is re-exported here for the engine, the reference and the tests.
 from .parameters import N_PARAMETERS  # noqa: F401
 
@@ -107,7 +107,7 @@ class MomentumSettings:
 @dataclass(frozen=True)
 class ModelOptions:
     """Every reading of the thesis that is a setting (docs/MODEL.md): one field per option of
-    taichi_flap.options, whose first allowed value is the default. The field order is that of the
+    taichi_flap.model.options, whose first allowed value is the default. The field order is that of the
     settings written to summary.json."""
 
     induced_flow: str = OPTION["induced_flow"].default
@@ -147,7 +147,7 @@ class ModelOptions:
 
 assert {f.name for f in fields(ModelOptions)} == {o.name for o in OPTIONS} | {"induction", "momentum",
                                                                             "coefficient_table"}, \
-    "ModelOptions has one field per option of taichi_flap.options"
+    "ModelOptions has one field per option of taichi_flap.model.options"
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """Forms of one wing pair's kinematics: the math of the Fourier-series and time-series forms.
 
-A wing pair's motion is given in one of the forms declared in `taichi_flap.parameters.FORMS`:
+A wing pair's motion is given in one of the forms declared in `taichi_flap.model.parameters.FORMS`:
 
 - ``parameters_14``: the thesis's 14 parameters (Eqs. 3-4..3-6), today's form;
 - ``fourier``: a Fourier series per angle, any number of harmonics per angle;

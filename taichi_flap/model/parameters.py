@@ -133,7 +133,7 @@ def to_case_units(values_si) -> dict:
 
 
 # ----------------------------------------------------------------------------------------------
-# Forms of one pair's kinematics (the math: taichi_flap/kinematic_forms.py; keys: docs/CASES.md)
+# Forms of one pair's kinematics (the math: taichi_flap/model/kinematic_forms.py; keys: docs/CASES.md)
 #
 # Every form's vector starts with the frequency and the stroke-plane angle (I_FREQUENCY,
 # I_STROKE_PLANE), so the time grid and the frames are those of PARAMETERS. The Fourier form then
@@ -261,3 +261,14 @@ class PairLayout:
 
 
 PARAMETERS_14 = PairLayout()
+
+
+def split_pairs(params, layouts) -> list:
+    """The concatenated parameter vector -> one vector per pair (each its layout's width; the last
+    takes the rest), as slices (views of a NumPy array)."""
+    out, start = [], 0
+    for i, layout in enumerate(layouts):
+        end = None if i == len(layouts) - 1 else start + layout.width
+        out.append(params[start:end])
+        start += layout.width
+    return out

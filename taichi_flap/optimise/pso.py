@@ -65,7 +65,7 @@ Reproducibility and checkpoints:
 Interruption:
     a ``KeyboardInterrupt`` during ``PSO.run`` (inside the objective, the callback or between
     iterations) does not propagate: the last *completed* iteration is checkpointed (when a
-    checkpoint path is set) and ``run`` returns a ``Result`` with ``stop_reason ==
+    checkpoint callback is set) and ``run`` returns a ``Result`` with ``stop_reason ==
     'interrupted'`` (``result.interrupted`` is True) whose ``state`` can be resumed. (An
     interrupt before the initial swarm has been evaluated propagates: there is nothing to keep.)
     Any other exception from the objective or the callback propagates unchanged; the latest
@@ -74,14 +74,11 @@ Interruption:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-import json
-from pathlib import Path
 import time
 from typing import Callable, Mapping, Optional
 
 import numpy as np
 
-from ..runs.folder import atomic_file
 
 CHI = 0.7298  # alpha_pso, constriction coefficient (Eq. 3-45)
 PHI_HALF = 1.4961  # beta_pso = psi_pso / 2, psi_pso = 2.9922 (Eq. 3-45)
@@ -94,7 +91,7 @@ DEFAULT_CHECKPOINT_EVERY = 5
 DEFAULT_SEED = 1  # also the default `optimise.seed` of a case (taichi_flap.case)
 
 STOP_REASONS = ("max_iterations", "tolerance", "interrupted")
-CHECKPOINT_FORMAT = "taichi_flap.pso.SwarmState/1"
+CHECKPOINT_FORMAT = "taichi_flap.pso.SwarmState/1"  # the format name, kept from before the move to optimise/
 
 Objective = Callable[[np.ndarray], "tuple[np.ndarray, np.ndarray]"]
 
@@ -217,7 +214,7 @@ def _best_index(costs: np.ndarray, violations: np.ndarray) -> int:
 # ----------------------------------------------------------------------------------------------
 @dataclass
 class SwarmState:
-    """Everything needed to continue a run bit-identically (written by ``save_checkpoint``).
+    """Everything needed to continue a run bit-identically (saved by taichi_flap.runs.checkpoint).
 
     Positions are the swarm's continuous positions; ``best_positions`` (personal bests) and
     ``global_best_position`` hold the evaluated, rounded values. ``neighbour_best[j]`` is the
@@ -305,74 +302,9 @@ class Result:
 # ----------------------------------------------------------------------------------------------
 # Checkpoints
 # ----------------------------------------------------------------------------------------------
-_ARRAY_FIELDS = ("positions", "velocities", "best_positions", "best_costs", "best_violations",
-                 "neighbour_best", "global_best_position", "history_cost", "history_violation",
-                 "history_feasible_fraction")
-
-
-EXTRA_PREFIX = "extra_"
-
-
-def save_checkpoint(path, state: SwarmState, extra: Optional[Mapping] = None) -> Path:
-    """Write ``state`` to the .npz file ``path`` atomically and return the path.
-
-    The data go to a temporary file in the same folder, which is flushed, fsync'ed and then
-    moved onto ``path`` with ``os.replace``: a reader sees either the old or the new
-    checkpoint, never a partial one, and no temporary file is left behind, even when the write
-    fails or is interrupted (``run_folder.atomic_file``; the file follows the umask). The RNG
-    state is stored JSON-encoded. ``extra`` (name -> array or string) is stored beside the state,
-    for the caller's own record of the run in the same atomic file (the optimisation stores its
-    case fingerprint and its history rows); read it with ``load_checkpoint_extra``. ``path`` is
-    used as given (no ``.npz`` is appended).
-    """
-    path = Path(path)
-    arrays = {name: np.asarray(getattr(state, name)) for name in _ARRAY_FIELDS}
-    arrays.update(
-        format=np.array(CHECKPOINT_FORMAT),
-        global_best_cost=np.float64(state.global_best_cost),
-        global_best_violation=np.float64(state.global_best_violation),
-        iteration=np.int64(state.iteration),
-        evaluations=np.int64(state.evaluations),
-        elapsed=np.float64(state.elapsed),
-        rng_state=np.array(json.dumps(state.rng_state)),
-        **{EXTRA_PREFIX + name: np.asarray(value) for name, value in (extra or {}).items()},
-    )
-    with atomic_file(path) as handle:
-        np.savez(handle, **arrays)
-    return path
-
-
-def load_checkpoint(path) -> SwarmState:
-    """Read a ``SwarmState`` written by ``save_checkpoint``."""
-    with np.load(Path(path), allow_pickle=False) as data:
-        fmt = str(data["format"]) if "format" in data.files else "<none>"
-        if fmt != CHECKPOINT_FORMAT:
-            raise ValueError(f"{path}: not a PSO checkpoint (format {fmt!r}, expected {CHECKPOINT_FORMAT!r})")
-        arrays = {name: np.array(data[name]) for name in _ARRAY_FIELDS}
-        state = SwarmState(
-            **arrays,
-            global_best_cost=float(data["global_best_cost"]),
-            global_best_violation=float(data["global_best_violation"]),
-            iteration=int(data["iteration"]),
-            evaluations=int(data["evaluations"]),
-            elapsed=float(data["elapsed"]),
-            rng_state=json.loads(str(data["rng_state"])),
-        )
-    n, d = state.positions.shape
-    if (state.velocities.shape != (n, d) or state.best_positions.shape != (n, d)
-            or state.best_costs.shape != (n,) or state.best_violations.shape != (n,)
-            or state.global_best_position.shape != (d,)
-            or not (state.history_cost.shape == state.history_violation.shape
-                    == state.history_feasible_fraction.shape == (state.iteration + 1,))):
-        raise ValueError(f"{path}: inconsistent array shapes in the checkpoint")
-    return state
-
-
-def load_checkpoint_extra(path) -> dict:
-    """The ``extra`` arrays saved with a checkpoint (strings come back as str)."""
-    with np.load(Path(path), allow_pickle=False) as data:
-        out = {name[len(EXTRA_PREFIX):]: np.array(data[name]) for name in data.files if name.startswith(EXTRA_PREFIX)}
-    return {k: (str(v) if v.dtype.kind == "U" else v) for k, v in out.items()}
+STATE_ARRAYS = ("positions", "velocities", "best_positions", "best_costs", "best_violations",
+                "neighbour_best", "global_best_position", "history_cost", "history_violation",
+                "history_feasible_fraction")  # the array fields of SwarmState (a checkpoint stores them)
 
 
 def iteration_info(state: SwarmState) -> "IterationInfo":
@@ -387,7 +319,8 @@ def iteration_info(state: SwarmState) -> "IterationInfo":
 # ----------------------------------------------------------------------------------------------
 # The optimiser
 # ----------------------------------------------------------------------------------------------
-def _generator(rng_state: dict) -> np.random.Generator:
+def generator(rng_state: dict) -> np.random.Generator:
+    """The PCG64 generator of a saved ``rng_state`` (raises on a malformed state)."""
     bit_generator = np.random.PCG64()
     bit_generator.state = rng_state
     return np.random.Generator(bit_generator)
@@ -406,21 +339,21 @@ class PSO:
         ``None`` switches it off). See the module docstring.
     seed : seed of ``Generator(PCG64(seed))`` (default 1; None draws OS entropy, which is not
         reproducible); ignored when resuming a state, whose RNG state is used instead.
-    checkpoint_path : .npz file to checkpoint to (None: no checkpoints).
+    on_checkpoint : ``on_checkpoint(SwarmState)`` saves the state (None: no checkpoints); the
+        caller owns the file (taichi_flap.runs.checkpoint.writer), this module writes none.
     checkpoint_every : checkpoint after every this many iterations (default 5; 0 or None: only
-        at the end and on interruption). A checkpoint is always written at the end.
-    checkpoint_extra : callable returning the ``extra`` of ``save_checkpoint`` at each checkpoint.
+        at the end and on interruption). A checkpoint is always taken at the end.
     callback : ``callback(IterationInfo)`` after the initial evaluation and each iteration.
     """
 
     def __init__(self, objective: Objective, problem: Problem, *, n_particles: Optional[int] = None,
                  max_iterations: int = DEFAULT_MAX_ITERATIONS, tolerance: Optional[float] = DEFAULT_TOLERANCE,
                  window: Optional[int] = DEFAULT_WINDOW, seed: Optional[int] = DEFAULT_SEED,
-                 checkpoint_path=None, checkpoint_every: Optional[int] = DEFAULT_CHECKPOINT_EVERY,
-                 callback: Optional[Callable[[IterationInfo], None]] = None,
-                 checkpoint_extra: Optional[Callable[[], Mapping]] = None):
+                 on_checkpoint: Optional[Callable[[SwarmState], None]] = None,
+                 checkpoint_every: Optional[int] = DEFAULT_CHECKPOINT_EVERY,
+                 callback: Optional[Callable[[IterationInfo], None]] = None):
         if not isinstance(problem, Problem):
-            raise TypeError("problem must be a taichi_flap.pso.Problem")
+            raise TypeError("problem must be a taichi_flap.optimise.pso.Problem")
         if n_particles is not None and int(n_particles) < 1:
             raise ValueError(f"n_particles must be >= 1; got {n_particles}")
         if int(max_iterations) < 0:
@@ -438,9 +371,8 @@ class PSO:
         self.tolerance = None if tolerance is None else float(tolerance)
         self.window = None if window is None else int(window)
         self.seed = seed
-        self.checkpoint_path = None if checkpoint_path is None else Path(checkpoint_path)
+        self.on_checkpoint = on_checkpoint
         self.checkpoint_every = int(checkpoint_every or 0)
-        self.checkpoint_extra = checkpoint_extra
         self.callback = callback
 
     # -- evaluation ------------------------------------------------------------------------------
@@ -499,7 +431,7 @@ class PSO:
         t0 = time.perf_counter()
         problem = self.problem
         lower, upper, vmax = problem.lower, problem.upper, problem.width
-        rng = _generator(state.rng_state)
+        rng = generator(state.rng_state)
         shape = state.positions.shape
         # Fixed draw order: r1 (cognitive term), then r2 (social term); U(0, phi/2) each.
         r1 = PHI_HALF * rng.random(shape)
@@ -572,13 +504,13 @@ class PSO:
             self.callback(iteration_info(state))
 
     def _checkpoint(self, state: SwarmState):
-        if self.checkpoint_path is not None:
-            save_checkpoint(self.checkpoint_path, state, self.checkpoint_extra() if self.checkpoint_extra else None)
+        if self.on_checkpoint is not None:
+            self.on_checkpoint(state)
 
     def run(self, state: Optional[SwarmState] = None) -> Result:
-        """Optimise from scratch, or continue from ``state`` (e.g. ``load_checkpoint(path)``).
+        """Optimise from scratch, or continue from ``state`` (e.g. a checkpoint's).
 
-        Checkpoints (when ``checkpoint_path`` is set) after every ``checkpoint_every``-th
+        Checkpoints (when ``on_checkpoint`` is set) after every ``checkpoint_every``-th
         iteration and at the end. On ``KeyboardInterrupt`` the last completed iteration is
         checkpointed and a result with ``stop_reason='interrupted'`` is returned.
         """

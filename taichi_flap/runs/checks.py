@@ -12,7 +12,7 @@ Each warning is {"code": ..., "message": ...}; the codes and their thresholds:
 - `induced_flow_not_converged`: > 1 % of element-steps did not converge within max_iterations.
 - `stopped_while_improving`: an optimisation stopped at max_iterations although its best cost
   still improved by more than its own stopping tolerance over its last `window` iterations (the
-  rule of taichi_flap.pso), or no feasible point was found.
+  rule of taichi_flap.optimise.pso), or no feasible point was found.
 - `on_bounds`: a free parameter of the optimum within 0.1 % of its range of a bound (integer
   parameters excluded): the optimum is probably outside the bounds.
 - `not_trimmed`: the flight is not in equilibrium: an optimum that misses its constraints on the
@@ -135,7 +135,7 @@ def on_bounds(summary: dict, relative=BOUND_FRACTION) -> list:
 
 def still_improving(history: dict, tolerance: float, window: int) -> float | None:
     """Relative improvement of the feasible best cost over the last `window` iterations, where it
-    exceeds `tolerance` (None otherwise): the stopping rule of taichi_flap.pso read backwards."""
+    exceeds `tolerance` (None otherwise): the stopping rule of taichi_flap.optimise.pso read backwards."""
     cost = np.asarray(history["best_cost"], float)
     feasible = np.asarray(history["best_feasible"], float) > 0.5
     if len(cost) < 2 or not feasible[-1]:
@@ -205,7 +205,7 @@ def format_warnings(warnings: list) -> str:
 
 def warnings_of_run(run_dir) -> list:
     """The warnings a run folder's summary.json carries ([] where it has none)."""
-    from .results import read_json
+    from .files import read_json
 
     f = Path(run_dir) / "summary.json"
     return read_json(f).get("warnings", []) if f.is_file() else []

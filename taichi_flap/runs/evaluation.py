@@ -18,8 +18,8 @@ from . import folder as run_folder, spanwise
 from ..case import PAIR_NAMES, Case, kinematics_to_case_units
 from .checks import evaluation_warnings, warning
 from .names import SPANWISE, TIME_HISTORY, pair_prefix
-from ..model.parameters import FORM_PARAMETERS_14, I_STROKE_PLANE, I_WEAVING_PHASE
-from .results import write_csv, write_json
+from ..model.parameters import FORM_PARAMETERS_14, I_STROKE_PLANE, I_WEAVING_PHASE, split_pairs
+from .files import write_csv, write_json
 
 SUMMARY_KEYS = ("lift_to_weight", "thrust_to_weight", "mean_lift_coefficient", "mean_drag_coefficient")
 
@@ -108,7 +108,7 @@ def evaluate_case(case: Case, engine, histories=True):
 
 def run_evaluation(case: Case, out_dir, engine, figures=True, fig_dir=None, replace=False) -> dict:
     """Evaluate the case and write its run folder; returns the summary dict. A folder that holds
-    something else is refused, or with replace=True emptied first (taichi_flap.run_folder.claim)."""
+    something else is refused, or with replace=True emptied first (taichi_flap.runs.folder.claim)."""
     with run_folder.claim(out_dir, replace=replace):
         run_folder.write_record(out_dir, case, "evaluation")
         return _evaluate_into(case, Path(out_dir), engine, figures, fig_dir)
@@ -192,12 +192,6 @@ def flight_figures(case: Case, primary: dict, on: dict) -> dict:
     return out
 
 
-def split_pairs(params, layouts) -> list:
-    """The concatenated parameter vector -> one vector per pair (each its layout's width)."""
-    ends = np.cumsum([layout.width for layout in layouts])
-    return np.split(np.asarray(params), ends[:-1])
-
-
 def weaving_phase(vector, layout) -> float:
     """The stroke angle's phase (rad) as the thesis's Phi_phi of sin(2 pi f t + Phi_phi): for a
     Fourier series that of its first harmonic, X_1 cos(2 pi f t + delta_1), Phi = delta_1 + pi/2."""
@@ -221,7 +215,7 @@ def pair_figures(case: Case, on: dict, pair: int) -> dict:
 
 
 def add_pair_figures(summary: dict, case: Case, on: dict):
-    """Per-pair figures by the one rule (taichi_flap.outputs): under by_pair.<pair> for two pairs,
+    """Per-pair figures by the one rule (taichi_flap.runs.names): under by_pair.<pair> for two pairs,
     at the top level for one."""
     for w in range(case.n_pairs):
         figures = pair_figures(case, on, w)
@@ -275,7 +269,7 @@ def chord_sticks(case: Case, on: dict, pair: int) -> dict:
 def history_columns(on: dict, off: dict, case: Case) -> dict:
     """The per-time-step history of an evaluation (time_history.csv; docs/OUTPUTS.md). Totals over
     the wing pairs unprefixed; per-pair columns prefixed 'forewing.' / 'hindwing.' for two pairs
-    (taichi_flap.outputs)."""
+    (taichi_flap.runs.names)."""
     t = on["time"][0]
     deg_per_rad = 180.0 / math.pi
     weight_N = case.insect.body_mass * model.GRAVITY

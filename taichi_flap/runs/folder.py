@@ -13,13 +13,10 @@
     run.json), so the folder never holds two runs' files side by side.
   A claim nested in another claim of the same process (an optimisation's `optimum/`, a sweep's
   condition folders) does not lock again; a nested claim of the very same folder does nothing.
-- atomic writes (`atomic_file`, `atomic_write_bytes`): a temporary file in the same folder, renamed
-  into place; the file gets the permissions the umask gives (0644 under umask 022), not mkstemp's
-  0600.
-- resume files read back with a one-line `RunFolderError` naming the file when they are missing,
-  empty, truncated or corrupt (`read_json`, `read_checkpoint`); the checkpoint carries the case
-  fingerprint (refused when it was written for another case or settings) and the history rows up
-  to its iteration (`history_rows`), so a resume never depends on iteration_history.csv, which is rewritten.
+- the run's record (`write_record`, `run.json`) and the files it resumes from read back with a
+  one-line `RunFolderError` naming the file when they are missing, empty, truncated or corrupt
+  (`read_strict_json`; the checkpoint: taichi_flap.runs.checkpoint). The writes themselves are
+  atomic (taichi_flap.runs.files).
 - `sigterm_as_interrupt()`: SIGTERM (a batch scheduler's stop) takes the Ctrl-C path: the last
   completed iteration is checkpointed and `--resume` continues it.
 """
@@ -33,11 +30,9 @@ import os
 from pathlib import Path
 import shutil
 import signal
-import tempfile
-
-import numpy as np
 
 from ..case.strict_yaml import one_line
+from .files import write_json
 
 LOCK_NAME = ".lock"
 RECORD_NAME = "run.json"
@@ -116,7 +111,7 @@ def _make_room(folder: Path, replace: bool):
     if not entries:
         return
     if not replace:
-        record = read_json(folder / RECORD_NAME) if (folder / RECORD_NAME).is_file() else {}
+        record = read_strict_json(folder / RECORD_NAME) if (folder / RECORD_NAME).is_file() else {}
         what = f" (case {record.get('case', '?')})" if record else " (other files)"
         resumable = "continue it with --resume, " if record.get("kind") in ("optimisation", "sweep", "multistart") else ""
         raise RunFolderError(folder, f"already holds a run{what}: {resumable}replace it with --replace, or "
@@ -151,7 +146,6 @@ def remove_stale_temporaries(folder) -> list:
 
 def write_record(folder, case, kind):
     """run.json: which case and settings the folder holds (the fingerprint of `fingerprint`)."""
-    from .results import write_json
 
     write_json(Path(folder) / RECORD_NAME, {"fingerprint": fingerprint(case), "case_file": case.path,
                                              "case": case.name, "kind": kind})
@@ -175,58 +169,13 @@ def default_folder(root, name) -> Path:
 
 
 # ---------------------------------------------------------------------------------------------
-# Writing
-def _file_mode() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return 0o666 & ~mask
-
-
-@contextmanager
-def atomic_file(path):
-    """A binary handle to a temporary file beside `path` that replaces `path` when the block ends
-    (flushed and fsync'ed first; a reader sees the old file or the new one, never a part). On an
-    error or interruption the temporary file is removed and `path` is left as it was."""
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    folder.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    try:
-        os.fchmod(fd, _file_mode())
-        with os.fdopen(fd, "wb") as handle:
-            yield handle
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    try:  # make the rename itself durable (POSIX; not possible everywhere)
-        dir_fd = os.open(folder, os.O_RDONLY)
-        try:
-            os.fsync(dir_fd)
-        finally:
-            os.close(dir_fd)
-    except OSError:
-        pass
-
-
-def atomic_write_bytes(path, data: bytes):
-    with atomic_file(path) as handle:
-        handle.write(data)
-
-
-# ---------------------------------------------------------------------------------------------
 # Reading back what a run left
-def _corrupt(path, what, exc=None):
+def corrupt(path, what, exc=None):
     detail = f" ({one_line(exc, 160)})" if exc is not None and str(exc) else ""
     return RunFolderError(path, f"{what} is corrupt, truncated or empty{detail}; start afresh with --replace")
 
 
-def read_json(path) -> dict:
+def read_strict_json(path) -> dict:
     """A JSON object written by a run, strictly (no NaN/Infinity), or a RunFolderError naming it."""
     path = Path(path)
 
@@ -236,51 +185,10 @@ def read_json(path) -> dict:
     try:
         data = json.loads(path.read_text(encoding="utf-8"), parse_constant=refuse)
     except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise _corrupt(path, path.name, exc) from None
+        raise corrupt(path, path.name, exc) from None
     if not isinstance(data, dict):
-        raise _corrupt(path, path.name, "not a JSON object")
+        raise corrupt(path, path.name, "not a JSON object")
     return data
-
-
-def read_checkpoint(path, case_fingerprint, n_particles, n_dims):
-    """(SwarmState, extra) of a checkpoint, checked: readable, written for this case and settings
-    (the fingerprint stored in it), for this swarm, and finite."""
-    from ..optimise import pso
-
-    path = Path(path)
-    if not path.is_file():
-        raise RunFolderError(path, "no checkpoint to resume from")
-    try:
-        state = pso.load_checkpoint(path)
-        pso._generator(state.rng_state)
-        extra = pso.load_checkpoint_extra(path)
-    except Exception as exc:  # BadZipFile, EOFError, KeyError, ValueError, OSError, ... of a damaged file
-        raise _corrupt(path, "the checkpoint", exc) from None
-    if "fingerprint" not in extra:
-        raise RunFolderError(path, "the checkpoint carries no case fingerprint (written by an older version); "
-                                   "start afresh with --replace")
-    if extra["fingerprint"] != case_fingerprint:
-        raise RunFolderError(path, "the checkpoint belongs to another case or settings; refusing to resume")
-    if state.positions.shape != (n_particles, n_dims):
-        raise RunFolderError(path, f"the checkpoint holds a swarm of {state.positions.shape}, this case needs "
-                                   f"({n_particles}, {n_dims}); refusing to resume")
-    for name in ("positions", "velocities", "best_positions", "global_best_position"):
-        if not np.all(np.isfinite(getattr(state, name))):
-            raise _corrupt(path, "the checkpoint", f"non-finite values in {name}")
-    return state, extra
-
-
-def history_rows(path, table, columns, iteration) -> list:
-    """The history rows kept in a checkpoint (`table`: one row of `columns` per iteration), checked:
-    iterations 0..iteration, or 0..iteration-1 where the run stopped inside the last iteration's
-    callback (the caller then rebuilds that row from the state)."""
-    if table is None or np.ndim(table) != 2 or np.shape(table)[1] != len(columns):
-        raise _corrupt(path, "the checkpoint", "its history rows are missing")
-    rows = [dict(zip(columns, map(float, row))) for row in table]
-    iterations = [row["iteration"] for row in rows]
-    if iterations != list(range(len(rows))) or len(rows) not in (iteration, iteration + 1):
-        raise _corrupt(path, "the checkpoint", f"its history rows do not run 0..{iteration}")
-    return rows
 
 
 # ---------------------------------------------------------------------------------------------

@@ -24,14 +24,14 @@ import numpy as np
 
 from .. import __version__, model
 from ..optimise import pso
-from . import folder as run_folder
-from ..case import PAIR_NAMES, Case, kinematics_to_case_units
+from . import checkpoint, folder as run_folder
+from ..case import Case, kinematics_to_case_units
+from ..case.space import ParameterSpace  # noqa: F401 (taichi_flap.runs.optimisation.ParameterSpace, as before)
 from .checks import optimisation_warnings
 from .evaluation import run_evaluation, settings_of
 from ..model.flight import DEFAULT_OBJECTIVES, FlightMode, body_drag_to_weight
 from .names import ITERATION_HISTORY
-from ..model.parameters import BY_NAME, I_FREQUENCY, PARAMETERS_14
-from .results import write_csv, write_json
+from .files import write_csv, write_json
 
 HISTORY_COLUMNS = ("iteration", "evaluations", "wall_time_s", "best_cost", "best_violation", "best_feasible",
                    "best_lift_to_weight", "best_thrust_to_weight", "best_power_to_weight_W_per_kg",
@@ -48,79 +48,13 @@ def objective_figures(lift_to_weight, thrust_to_weight, power_to_weight, speed) 
             "best_specific_excess_force": float(excess_force(lift_to_weight, thrust_to_weight))}
 
 
-def _split_key(key):
-    """'hindwing.weaving_amplitude_deg' -> (1, 'weaving_amplitude_deg'); plain keys are pair 0."""
-    if "." in key:
-        pair, name = key.split(".", 1)
-        return PAIR_NAMES.index(pair), name
-    return 0, key
-
-
-def _pair_key(pair, key, n_pairs):
-    """The key of parameter `key` of wing pair `pair` in OptimiseSettings.fixed / .bounds."""
-    return key if n_pairs == 1 else f"{PAIR_NAMES[pair]}.{key}"
-
-
-HINDWING_FREQUENCY = _pair_key(1, BY_NAME["frequency"].key, 2)
-
-
-class ParameterSpace:
-    """Free parameters (the PSO's dimensions, in case units) <-> the full parameter vector in SI
-    (each pair's layout: the 14 parameters of taichi_flap.parameters, or a Fourier series whose
-    amplitudes/phases or cos/sin coefficients are the dimensions, parameters.PairLayout)."""
-
-    def __init__(self, settings, n_pairs=1, layouts=None):
-        self.settings = settings
-        self.layouts = tuple(layouts) if layouts else (PARAMETERS_14,) * n_pairs
-        self._offsets = np.cumsum([0] + [lay.width for lay in self.layouts])[:-1]
-        self._slots = {}  # pair-prefixed key -> (column in the full vector, KinematicParameter)
-        for w, layout in enumerate(self.layouts):
-            for prm in layout.parameters:
-                self._slots[_pair_key(w, prm.key, n_pairs)] = (int(self._offsets[w]) + prm.index, prm)
-        keys = list(self._slots)
-        # two pairs flapping at one frequency: the hindwing's f follows the forewing's
-        self.tie_frequency = n_pairs == 2 and settings.same_frequency
-        if self.tie_frequency:
-            keys.remove(HINDWING_FREQUENCY)
-        self.free = [k for k in keys if k in settings.bounds]
-        lower = np.array([settings.bounds[k][0] for k in self.free], float)
-        upper = np.array([settings.bounds[k][1] for k in self.free], float)
-        integers = {}
-        for dimension, key in enumerate(self.free):
-            if self._slots[key][1].integer:
-                lo, hi = settings.bounds[key]
-                integers[dimension] = tuple(range(int(lo), int(hi) + 1))
-        self.problem = pso.Problem(lower=lower, upper=upper, integers=integers, names=tuple(self.free))
-        base = np.zeros(int(sum(lay.width for lay in self.layouts)))  # case units
-        for key, value in settings.fixed.items():
-            if self.tie_frequency and key == HINDWING_FREQUENCY:
-                continue
-            base[self._slots[key][0]] = value
-        self._base = base
-        self._index = np.array([self._slots[key][0] for key in self.free], dtype=int)
-
-    def to_case_units(self, X) -> np.ndarray:
-        """(P, free) -> (P, full width) in case units."""
-        X = np.atleast_2d(X)
-        out = np.repeat(self._base[None, :], X.shape[0], axis=0)
-        out[:, self._index] = X
-        if self.tie_frequency:
-            out[:, self._offsets[1] + I_FREQUENCY] = out[:, I_FREQUENCY]
-        return out
-
-    def to_si(self, X) -> np.ndarray:
-        values = self.to_case_units(X)
-        return np.concatenate([lay.to_kernel(values[:, o:o + lay.width]) for lay, o in zip(self.layouts, self._offsets)],
-                              axis=1)
-
-
 _fingerprint = run_folder.fingerprint
 
 
 def run_record(out_dir) -> dict:
     """The run.json of a run folder (fingerprint, case file, case name); {} where there is none."""
     f = Path(out_dir) / run_folder.RECORD_NAME
-    return run_folder.read_json(f) if f.is_file() else {}
+    return run_folder.read_strict_json(f) if f.is_file() else {}
 
 
 def holds_run_of(out_dir, case: Case) -> bool:
@@ -276,9 +210,9 @@ def run_search(case: Case, search: Search, engine, out_dir, state=None, history=
     t0 = time.perf_counter()
     result = pso.PSO(recorder.objective, search.space.problem, n_particles=search.n_particles,
                      max_iterations=settings.max_iterations, tolerance=settings.tolerance, window=settings.window,
-                     seed=settings.seed, checkpoint_path=Path(out_dir) / "checkpoint.npz",
-                     checkpoint_every=settings.checkpoint_every, callback=recorder.callback,
-                     checkpoint_extra=recorder.checkpoint_extra).run(state)
+                     seed=settings.seed, on_checkpoint=checkpoint.writer(Path(out_dir) / "checkpoint.npz",
+                                                                         recorder.checkpoint_extra),
+                     checkpoint_every=settings.checkpoint_every, callback=recorder.callback).run(state)
     progress.close()
     return result, time.perf_counter() - t0, history
 
@@ -339,7 +273,7 @@ OPTIMUM_KEYS = ("lift_to_weight", "thrust_to_weight", "power_to_weight_W_per_kg"
                 "specific_excess_force_vertical", "specific_excess_force_horizontal", "specific_excess_force",
                 "acceleration_g", "hindwing_lead_deg", "mean_angle_of_attack_75_deg", "stroke_plane_angle_deg",
                 "history_station_r_over_R", "history_station_chord_over_R", "weight_N", "lift_N", "thrust_N",
-                "power_W", "undefined", "warnings")  # undefined, warnings: taichi_flap.validity and checks
+                "power_W", "undefined", "warnings")  # undefined, warnings: taichi_flap.runs.validity and checks
 
 
 def optimum_figures(case: Case, mode: FlightMode, optimum_summary: dict) -> dict:
@@ -368,17 +302,17 @@ def write_run_record(out_dir, case: Case):
 def read_resume_point(out_dir, case: Case, search: Search):
     """(swarm state, history rows up to it) of the run in out_dir, which must be of this case: its
     run.json and the fingerprint stored in its checkpoint; damaged files are reported naming them
-    (taichi_flap.run_folder.RunFolderError). The rows come from the checkpoint, not iteration_history.csv."""
+    (taichi_flap.runs.folder.RunFolderError). The rows come from the checkpoint, not iteration_history.csv."""
     out_dir = Path(out_dir)
     if not holds_run_of(out_dir, case):
         raise run_folder.RunFolderError(out_dir, "holds another case or settings "
                                         f"({run_record(out_dir).get('case_file', 'no run.json')}); refusing to resume")
     if not (out_dir / "checkpoint.npz").is_file():  # stopped before its first checkpoint: start again
         return None, []  # (the same seed: the same search, bit for bit)
-    checkpoint = out_dir / "checkpoint.npz"
-    state, extra = run_folder.read_checkpoint(checkpoint, _fingerprint(case), search.n_particles,
+    checkpoint_path = out_dir / "checkpoint.npz"
+    state, extra = checkpoint.read_checkpoint(checkpoint_path, _fingerprint(case), search.n_particles,
                                               len(search.space.free))
-    history = run_folder.history_rows(checkpoint, extra.get("history"), HISTORY_COLUMNS, state.iteration)
+    history = checkpoint.history_rows(checkpoint_path, extra.get("history"), HISTORY_COLUMNS, state.iteration)
     return state, history
 
 
@@ -409,7 +343,7 @@ def draw_figures(out_dir):
 def run_optimisation(case: Case, out_dir, engine, resume=False, stream=None, figures=True, replace=False) -> dict:
     """Optimise, checkpointing to out_dir; with resume=True continue from out_dir/checkpoint.npz.
     Writes the run folder (module docstring) and returns its summary. A folder that holds
-    something else is refused, or with replace=True emptied first (taichi_flap.run_folder.claim)."""
+    something else is refused, or with replace=True emptied first (taichi_flap.runs.folder.claim)."""
     with run_folder.claim(out_dir, resume=resume, replace=replace):
         return _optimise_into(case, Path(out_dir), engine, resume, stream, figures)
 

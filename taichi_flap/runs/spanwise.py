@@ -16,6 +16,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..engine import reference
+from ..model.parameters import split_pairs
+from .files import atomic_write_bytes
 
 SNAPSHOTS = (0.0, 0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875)  # t/T of the snapshots
 
@@ -34,8 +36,6 @@ def distributions(case) -> dict:
     out = {"cycle_fraction": np.array([s / (n_t - 1) for s in steps])}
     names = ("forewing", "hindwing")[:case.n_pairs]
     a_fore = None
-    from .evaluation import split_pairs
-
     vectors = split_pairs(case.parameters, case.pair_layouts)  # each pair's vector in its form (SI)
     for w, (name, wing) in enumerate(zip(names, case.insect.pairs)):
         prefix = f"{name}." if case.n_pairs == 2 else ""
@@ -72,8 +72,6 @@ def distributions(case) -> dict:
 def write(path, arrays: dict):
     """spanwise.npz (written through a temporary file, then renamed)."""
     import io
-
-    from .results import atomic_write_bytes
 
     buf = io.BytesIO()
     np.savez(buf, **arrays)

@@ -1,7 +1,7 @@
 """Outputs the model cannot define, and inputs outside what it models: reported, never hidden.
 
 A summary value that is not finite (0/0, overflow) is written as `null` in strict JSON
-(taichi_flap.results.write_json) and listed under `undefined` with the reason; inputs beyond the
+(taichi_flap.runs.files.write_json) and listed under `undefined` with the reason; inputs beyond the
 model's assumptions give a line under `warnings`. Both appear only when there is something to say.
 """
 from __future__ import annotations

@@ -11,6 +11,9 @@ from dataclasses import dataclass
 import sys
 import time
 
+from ..case import CaseError
+from ..case.rules import swarm_size
+
 # docs/PERFORMANCE.md, whole row: 79 evaluations/s of 100 x 1000 element-steps with induced flow
 # on the 2-core CPU machine (its slowest runs: 55/s). Used only to put the estimate in minutes.
 REFERENCE_RATE = 7.9e6  # element-steps per second
@@ -47,8 +50,6 @@ def estimate(case) -> Workload:
     if case.optimise is None:
         calls = evaluation_calls(case)
         return Workload(calls * full, "resolution", f"{calls} evaluations on the {_grid(case.resolution)} grid")
-    from ..case.rules import swarm_size
-
     o = case.optimise
     search = o.search_resolution or case.resolution
     n_particles = swarm_size(case)
@@ -72,8 +73,6 @@ def _duration(seconds: float) -> str:
 
 def check(case, allow_large=False) -> Workload:
     """The case's workload; refused (CaseError) beyond LIMIT_ELEMENT_STEPS unless allow_large."""
-    from ..case import CaseError
-
     w = estimate(case)
     if w.element_steps > LIMIT_ELEMENT_STEPS and not allow_large:
         raise CaseError(case.path, w.key,

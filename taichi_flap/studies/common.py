@@ -10,7 +10,7 @@ import time
 
 from .. import __version__, model
 from ..case import Case
-from ..runs.results import write_json
+from ..runs.files import write_json
 from ..tools.thesis_comparison import case_path
 
 STUDIES = ("sensitivity", "convergence", "plunge")

@@ -16,7 +16,7 @@ import numpy as np
 from .. import model
 from ..case import Case, CaseError
 from ..runs.evaluation import settings_of
-from ..runs.results import write_csv
+from ..runs.files import write_csv
 from .common import figures_of_case, finish, run_header
 
 CONVERGENCE_SPAN = (10, 20, 40, 80, 160, 320)

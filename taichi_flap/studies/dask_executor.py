@@ -28,7 +28,7 @@ from distributed import Client, Event, LocalCluster, WorkerPlugin, wait
 
 from ..case import CaseError
 from .executors import StudyInterrupted, outcome_of, run_task, warm_up
-from ..runs.results import atomic_write_bytes
+from ..runs.files import atomic_write_bytes
 
 SCHEDULER_ENV = "TAICHI_FLAP_SCHEDULER"
 

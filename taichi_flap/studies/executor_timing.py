@@ -21,7 +21,7 @@ import time
 
 import yaml
 
-from ..runs.results import read_json, write_json
+from ..runs.files import read_json, write_json
 
 EXECUTOR_NAMES = ("in_process", "processes", "dask")
 COMPARED = ("optimum_kinematics", "lift_to_weight", "thrust_to_weight", "power_to_weight_W_per_kg", "search_grid",

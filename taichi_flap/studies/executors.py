@@ -1,5 +1,5 @@
 """Executors of a study: independent optimisation tasks (one flight condition x one seed) run in
-this process, in local worker processes or on Dask (taichi_flap.dask_executor, docs/SCALING.md).
+this process, in local worker processes or on Dask (taichi_flap.studies.dask_executor, docs/SCALING.md).
 
 Every executor runs the same task function, `run_task`: it optimises one condition with one seed
 and writes that task's run folder (summary.json, iteration_history.csv, checkpoint.npz, figures/, optimum/,
@@ -30,7 +30,7 @@ import traceback
 from typing import Any, Callable
 
 from ..runs import folder as run_folder
-from ..runs.results import read_json, write_json
+from ..runs.files import read_json, write_json
 
 TASK_FILE = "task.json"  # which study (token) last ran this folder's task, where and when
 LOG_FILE = "progress.log"
@@ -144,7 +144,7 @@ def run_task(task: Task, engine=None, should_stop=None) -> dict:
 
 def _run_task_in(task, out, engine, should_stop, t0) -> dict:
     from ..runs.optimisation import holds_run_of, run_optimisation
-    from ..optimise import pso
+    from ..runs.checkpoint import load_checkpoint
 
     checkpoint = out / "checkpoint.npz"
     marker = out / TASK_FILE
@@ -154,7 +154,7 @@ def _run_task_in(task, out, engine, should_stop, t0) -> dict:
         run_folder.clear(out)  # and none of them stays beside the new ones
     write_json(marker, {"study": task.study, "condition": task.condition, "seed": task.seed,
                         "worker": worker_name(), "started_unix_s": time.time()})
-    resumed_from = pso.load_checkpoint(checkpoint).iteration if resume else None
+    resumed_from = load_checkpoint(checkpoint).iteration if resume else None
     if engine is None:
         s = task.case.engine
         engine = process_engine(s.arch, s.precision, s.threads)
@@ -257,7 +257,7 @@ class LocalProcessExecutor:
 
 
 def make_executor(case, engine=None):
-    """The executor that case.optimise.executor names (dask: taichi_flap.dask_executor)."""
+    """The executor that case.optimise.executor names (dask: taichi_flap.studies.dask_executor)."""
     o = case.optimise
     if o.executor == "processes":
         return LocalProcessExecutor(o.workers)

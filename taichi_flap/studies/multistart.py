@@ -4,7 +4,7 @@
 optimisation case with each seed as an independent task, because one seed is not an answer. A study
 is a list of conditions (one for a single case, one per sweep value) x seeds; each task writes
 its own run folder (`DIR/seed_N`, or `DIR/<condition>/seed_N` in a sweep) and runs in the executor
-the case names (taichi_flap.executors, docs/SCALING.md).
+the case names (taichi_flap.studies.executors, docs/SCALING.md).
 
 The result of a multi-start (DIR/summary.json, kind "multistart", and multistart.csv) reports:
 - the best seed, by Deb's rule on the full grid (feasible first, then the objective; of infeasible
@@ -30,8 +30,8 @@ import numpy as np
 from .. import __version__
 from .executors import Outcome, StudyProgress, Task
 from ..runs.names import flat_by_pair
-from ..optimise.pso import load_checkpoint
-from ..runs.results import read_json, write_csv, write_json
+from ..runs.checkpoint import load_checkpoint
+from ..runs.files import read_json, write_csv, write_json
 
 # keys of `optimise` that say how and how often a run is done, not what one run computes: a
 # task's fingerprint leaves them out, so a finished seed is kept when executor or seeds change

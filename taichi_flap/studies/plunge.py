@@ -14,7 +14,7 @@ import numpy as np
 from .. import model
 from ..case import Case, CaseError
 from ..runs.evaluation import evaluate_case, figures_of, settings_of
-from ..runs.results import write_csv
+from ..runs.files import write_csv
 from .common import finish, run_header
 
 # Assumed air viscosity for the Reynolds number of the plunge case (not a model input): ISA sea level.

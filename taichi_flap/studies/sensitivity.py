@@ -16,7 +16,7 @@ import numpy as np
 from .. import model
 from ..case import Case, CaseError, pair_kinematics_from_mapping, parameters_to_case_units
 from ..runs.evaluation import settings_of
-from ..runs.results import write_csv
+from ..runs.files import write_csv
 from .common import figures_of_case, finish, null_stream, percent_change, run_header
 
 # Table 3-9: key -> (Wing field, plot label, unit of the value in SI, name)

@@ -2,15 +2,15 @@
 `sweep: {available_power_W_per_kg: [...]}`) becomes one optimisation per condition, each in its
 own sub-folder, collected in a top-level summary.json, sweep.csv and figures.
 
-Each condition (x each seed, with `optimise.seeds` or `restarts`: taichi_flap.multistart) is an
-independent task run by an executor (taichi_flap.executors): `in_process` (default, one after the
+Each condition (x each seed, with `optimise.seeds` or `restarts`: taichi_flap.studies.multistart) is an
+independent task run by an executor (taichi_flap.studies.executors): `in_process` (default, one after the
 other sharing one Engine), `processes` (local worker processes) or `dask` (docs/SCALING.md), without
 touching the physics or the optimiser.
 An interrupted sweep resumes with `--resume DIR`: finished tasks are kept and an interrupted one
 continues from its checkpoint, in both cases only where the task's folder belongs to the same case
 and settings (its run.json fingerprint); otherwise it is run again.
 Without `--resume` a folder that holds a run is refused, or with `--replace` emptied first
-(taichi_flap.run_folder.claim). Each condition's folder is named by `value_label`, which writes
+(taichi_flap.runs.folder.claim). Each condition's folder is named by `value_label`, which writes
 the value so that it reads back exactly: two values never share a folder.
 """
 from __future__ import annotations
@@ -24,7 +24,7 @@ from .. import __version__
 from ..runs import folder as run_folder
 from ..runs.checks import sweep_warnings
 from ..runs.names import SWEEP_TABLE, pair_prefix
-from ..runs.results import write_csv, write_json
+from ..runs.files import write_csv, write_json
 
 SWEEP_LABELS = {"speed_m_s": "V", "available_power_W_per_kg": "P"}
 
@@ -55,7 +55,7 @@ def condition_case(case, key, value):
 
 
 def run_sweep(case, out_dir, engine=None, resume=False, executor=None, figures=True, replace=False) -> dict:
-    """One task per condition and seed (taichi_flap.multistart), run by `executor` (default: the one
+    """One task per condition and seed (taichi_flap.studies.multistart), run by `executor` (default: the one
     the case names); a condition with several seeds gets its multi-start summary and its best seed's
     row. A task that fails is listed under "failed"; the other conditions are still reported. The
     folder is claimed first (refused when used, unless resume or replace; run_folder.claim)."""
@@ -110,7 +110,7 @@ def _sweep_into(case, out_dir: Path, engine, resume, executor, figures) -> dict:
 
 def condition_row(label, key, value, summary) -> dict:
     """The key figures of one condition's optimum (full grid): one row of sweep.csv, with all 14
-    parameters of each pair (prefixed 'forewing.' / 'hindwing.' for two pairs, taichi_flap.outputs)."""
+    parameters of each pair (prefixed 'forewing.' / 'hindwing.' for two pairs, taichi_flap.runs.names)."""
     power = summary["power_to_weight_W_per_kg"]
     row = {"label": label, key: value, "lift_to_weight": summary["lift_to_weight"],
            "thrust_to_weight": summary["thrust_to_weight"], "power_to_weight_W_per_kg": power["total"],

@@ -6,7 +6,7 @@ Workload: the hawk moth with Table 4-1 hover kinematics, a batch of P parameter 
 same run, in the rows marked (thesis).
 
 Stages (engine and reference measured the same way; the reference's stage functions are those of
-taichi_flap.reference):
+taichi_flap.engine.reference):
   kinematics       angles, finite-difference rates, span-vector derivatives per time step
                    (engine: kernels/stages.py kinematics_only; reference: reference.kinematics)
   induction        the momentum model's state and annulus solve: whole run with induced flow minus
@@ -244,7 +244,7 @@ def format_table(result) -> str:
 
 
 def main(argv=None) -> int:
-    if argv and "--study" in argv:  # a study's wall time on each executor (taichi_flap.scaling)
+    if argv and "--study" in argv:  # a study's wall time on each executor (taichi_flap.studies.executor_timing)
         from ..studies.executor_timing import main as study_main
 
         return study_main(argv)
@@ -267,7 +267,7 @@ def main(argv=None) -> int:
                  args.arch, args.precision, args.threads)
     print(format_table(result))
     if args.json:
-        from ..runs.results import write_json
+        from ..runs.files import write_json
 
         write_json(args.json, result)
     return 0

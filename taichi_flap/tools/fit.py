@@ -438,7 +438,7 @@ def run(args) -> int:
     out.write_text(snippet)
     print(f"wrote {out}")
     if args.json:
-        from ..runs.results import write_json
+        from ..runs.files import write_json
 
         write_json(args.json, {f.name: {"parameters_14": f.parameters_14, "fourier_cos_sin_deg": f.fourier,
                                         "errors_deg": f.errors} for f in fits})

@@ -14,7 +14,7 @@ from pathlib import Path
 import tempfile
 
 from ..runs.names import TIME_HISTORY
-from ..runs.results import read_csv, read_json
+from ..runs.files import read_csv, read_json
 
 
 @dataclass

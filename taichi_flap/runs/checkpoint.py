@@ -1,0 +1,128 @@
+"""Optimisation checkpoints: the swarm state of taichi_flap.optimise.pso in one .npz file, written
+atomically (`save_checkpoint`, `writer`), read back checked against the case and the swarm
+(`read_checkpoint`), with the run's history rows stored beside the state (`history_rows`), so a
+resume never depends on iteration_history.csv. The optimiser itself writes no file: it calls the
+`writer` it is given."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Callable, Mapping, Optional
+
+import numpy as np
+
+from ..optimise import pso
+from ..optimise.pso import CHECKPOINT_FORMAT, STATE_ARRAYS, SwarmState
+from .files import atomic_file
+from .folder import RunFolderError, corrupt
+
+
+def writer(path, extra: Optional[Callable[[], Mapping]] = None) -> Callable[[SwarmState], None]:
+    """The ``on_checkpoint`` of a PSO: save each state to ``path`` with ``extra()`` beside it."""
+    def save(state: SwarmState):
+        save_checkpoint(path, state, extra() if extra else None)
+    return save
+
+
+EXTRA_PREFIX = "extra_"  # the caller's own arrays stored beside the state
+
+
+def save_checkpoint(path, state: SwarmState, extra: Optional[Mapping] = None) -> Path:
+    """Write ``state`` to the .npz file ``path`` atomically and return the path.
+
+    The data go to a temporary file in the same folder, which is flushed, fsync'ed and then
+    moved onto ``path`` with ``os.replace``: a reader sees either the old or the new
+    checkpoint, never a partial one, and no temporary file is left behind, even when the write
+    fails or is interrupted (``atomic_file``; the file follows the umask). The RNG
+    state is stored JSON-encoded. ``extra`` (name -> array or string) is stored beside the state,
+    for the caller's own record of the run in the same atomic file (the optimisation stores its
+    case fingerprint and its history rows); read it with ``load_checkpoint_extra``. ``path`` is
+    used as given (no ``.npz`` is appended).
+    """
+    path = Path(path)
+    arrays = {name: np.asarray(getattr(state, name)) for name in STATE_ARRAYS}
+    arrays.update(
+        format=np.array(CHECKPOINT_FORMAT),
+        global_best_cost=np.float64(state.global_best_cost),
+        global_best_violation=np.float64(state.global_best_violation),
+        iteration=np.int64(state.iteration),
+        evaluations=np.int64(state.evaluations),
+        elapsed=np.float64(state.elapsed),
+        rng_state=np.array(json.dumps(state.rng_state)),
+        **{EXTRA_PREFIX + name: np.asarray(value) for name, value in (extra or {}).items()},
+    )
+    with atomic_file(path) as handle:
+        np.savez(handle, **arrays)
+    return path
+
+
+def load_checkpoint(path) -> SwarmState:
+    """Read a ``SwarmState`` written by ``save_checkpoint``."""
+    with np.load(Path(path), allow_pickle=False) as data:
+        fmt = str(data["format"]) if "format" in data.files else "<none>"
+        if fmt != CHECKPOINT_FORMAT:
+            raise ValueError(f"{path}: not a PSO checkpoint (format {fmt!r}, expected {CHECKPOINT_FORMAT!r})")
+        arrays = {name: np.array(data[name]) for name in STATE_ARRAYS}
+        state = SwarmState(
+            **arrays,
+            global_best_cost=float(data["global_best_cost"]),
+            global_best_violation=float(data["global_best_violation"]),
+            iteration=int(data["iteration"]),
+            evaluations=int(data["evaluations"]),
+            elapsed=float(data["elapsed"]),
+            rng_state=json.loads(str(data["rng_state"])),
+        )
+    n, d = state.positions.shape
+    if (state.velocities.shape != (n, d) or state.best_positions.shape != (n, d)
+            or state.best_costs.shape != (n,) or state.best_violations.shape != (n,)
+            or state.global_best_position.shape != (d,)
+            or not (state.history_cost.shape == state.history_violation.shape
+                    == state.history_feasible_fraction.shape == (state.iteration + 1,))):
+        raise ValueError(f"{path}: inconsistent array shapes in the checkpoint")
+    return state
+
+
+def load_checkpoint_extra(path) -> dict:
+    """The ``extra`` arrays saved with a checkpoint (strings come back as str)."""
+    with np.load(Path(path), allow_pickle=False) as data:
+        out = {name[len(EXTRA_PREFIX):]: np.array(data[name]) for name in data.files if name.startswith(EXTRA_PREFIX)}
+    return {k: (str(v) if v.dtype.kind == "U" else v) for k, v in out.items()}
+
+
+def read_checkpoint(path, case_fingerprint, n_particles, n_dims):
+    """(SwarmState, extra) of a checkpoint, checked: readable, written for this case and settings
+    (the fingerprint stored in it), for this swarm, and finite."""
+    path = Path(path)
+    if not path.is_file():
+        raise RunFolderError(path, "no checkpoint to resume from")
+    try:
+        state = load_checkpoint(path)
+        pso.generator(state.rng_state)
+        extra = load_checkpoint_extra(path)
+    except Exception as exc:  # BadZipFile, EOFError, KeyError, ValueError, OSError, ... of a damaged file
+        raise corrupt(path, "the checkpoint", exc) from None
+    if "fingerprint" not in extra:
+        raise RunFolderError(path, "the checkpoint carries no case fingerprint (written by an older version); "
+                                   "start afresh with --replace")
+    if extra["fingerprint"] != case_fingerprint:
+        raise RunFolderError(path, "the checkpoint belongs to another case or settings; refusing to resume")
+    if state.positions.shape != (n_particles, n_dims):
+        raise RunFolderError(path, f"the checkpoint holds a swarm of {state.positions.shape}, this case needs "
+                                   f"({n_particles}, {n_dims}); refusing to resume")
+    for name in ("positions", "velocities", "best_positions", "global_best_position"):
+        if not np.all(np.isfinite(getattr(state, name))):
+            raise corrupt(path, "the checkpoint", f"non-finite values in {name}")
+    return state, extra
+
+
+def history_rows(path, table, columns, iteration) -> list:
+    """The history rows kept in a checkpoint (`table`: one row of `columns` per iteration), checked:
+    iterations 0..iteration, or 0..iteration-1 where the run stopped inside the last iteration's
+    callback (the caller then rebuilds that row from the state)."""
+    if table is None or np.ndim(table) != 2 or np.shape(table)[1] != len(columns):
+        raise corrupt(path, "the checkpoint", "its history rows are missing")
+    rows = [dict(zip(columns, map(float, row))) for row in table]
+    iterations = [row["iteration"] for row in rows]
+    if iterations != list(range(len(rows))) or len(rows) not in (iteration, iteration + 1):
+        raise corrupt(path, "the checkpoint", f"its history rows do not run 0..{iteration}")
+    return rows
