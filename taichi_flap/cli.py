@@ -134,7 +134,7 @@ def _extra_figures(out_dir, args):
 
 def _print_warnings(summary):
     """The run's warnings (summary.json `warnings`), to stderr."""
-    from .runs.checks import format_warnings
+    from .runs.warnings import format_warnings
 
     if summary.get("warnings"):
         print(format_warnings(summary["warnings"]), file=sys.stderr)
@@ -143,7 +143,7 @@ def _print_warnings(summary):
 def optimum_table(summary) -> str:
     """The optimum's kinematics, one parameter a row: value per pair, its bounds, and a flag where
     it sits on a bound ('fixed' where it was not optimised)."""
-    from .runs.checks import bounds_of, on_bounds
+    from .runs.warnings import bounds_of, on_bounds
     from .model.parameters import PARAMETERS
 
     kin = summary["optimum_kinematics"]

@@ -1,4 +1,4 @@
-"""Warnings (taichi_flap.runs.checks): each fires on a case built to trigger it and stays silent on the
+"""Warnings (taichi_flap.runs.warnings): each fires on a case built to trigger it and stays silent on the
 bundled cases where its condition does not hold. The bundled evaluation cases are run at their own
 resolution (100 x 1000) without figures; what each is expected to raise is stated beside it, with
 the measured numbers behind it (docs/VALIDATION.md, "Why the gaps")."""
@@ -7,7 +7,7 @@ import pytest
 import yaml
 
 from conftest import CASES
-from taichi_flap.runs import checks
+from taichi_flap.runs import warnings as checks
 from taichi_flap.case import load_case
 from taichi_flap.runs.evaluation import run_evaluation
 

@@ -17,7 +17,7 @@ import numpy as np
 from . import style as ps
 from ..model.parameters import PARAMETERS
 from .style import DPI, STYLE, WITH, WITHOUT  # noqa: F401  (re-exported: notebook, study_plots)
-from ..runs.checks import bounds_of, on_bounds  # noqa: F401  (on_bounds: re-exported)
+from ..runs.warnings import bounds_of, on_bounds  # noqa: F401  (on_bounds: re-exported)
 from ..runs.names import ITERATION_HISTORY, SPANWISE, SWEEP_TABLE, TIME_HISTORY
 from ..runs.files import read_csv, read_json
 

@@ -16,7 +16,7 @@ import numpy as np
 from .. import __version__, model
 from . import folder as run_folder, spanwise
 from ..case import PAIR_NAMES, Case, kinematics_to_case_units
-from .checks import evaluation_warnings, warning
+from .warnings import evaluation_warnings, warning
 from .names import SPANWISE, TIME_HISTORY, pair_prefix
 from ..model.parameters import FORM_PARAMETERS_14, I_STROKE_PLANE, I_WEAVING_PHASE, split_pairs
 from .files import write_csv, write_json

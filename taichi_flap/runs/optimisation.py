@@ -27,7 +27,7 @@ from ..optimise import pso
 from . import checkpoint, folder as run_folder
 from ..case import Case, kinematics_to_case_units
 from ..case.space import ParameterSpace  # noqa: F401 (taichi_flap.runs.optimisation.ParameterSpace, as before)
-from .checks import optimisation_warnings
+from .warnings import optimisation_warnings
 from .evaluation import run_evaluation, settings_of
 from ..model.flight import DEFAULT_OBJECTIVES, FlightMode, body_drag_to_weight
 from .names import ITERATION_HISTORY

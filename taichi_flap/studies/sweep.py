@@ -22,7 +22,7 @@ import numpy as np
 
 from .. import __version__
 from ..runs import folder as run_folder
-from ..runs.checks import sweep_warnings
+from ..runs.warnings import sweep_warnings
 from ..runs.names import SWEEP_TABLE, pair_prefix
 from ..runs.files import write_csv, write_json
 

@@ -76,7 +76,7 @@ def describe(run: Run) -> str:
 
 
 def format_warnings(run: Run) -> str:
-    from ..runs.checks import format_warnings as fmt
+    from ..runs.warnings import format_warnings as fmt
 
     if not run.summary:
         return "(no summary.json: no warnings to show)"
