@@ -10,30 +10,8 @@ description: >
   iterations instead of 1000, on a 20 x 200 grid instead of 100 x 1000; the optimum is re-evaluated
   on 100 x 1000. The thesis protocol stays available by changing these settings.
 mode: level
-insect:                       # Table 5-2; coefficients Table 3-4
-  body_mass_mg: 121.9
-  wing:                    # forewing
-    span_mm: 27.85
-    mean_chord_mm: 5.88
-    mass_mg: 1.219             # 1 % of the body mass (Table 5-2)
-    thickness_mm: 0.1          # not given in the thesis (docs/MODEL.md section 2)
-    shape: tear_drop           # Eq. 3-1; the real wing of Table 3-3: dragonfly_forewing_real
-    drag_coefficient_0: 0.12
-    drag_coefficient_90: 2.71
-    rotational_coefficient: 3.141592653589793
-    viscous_torque_mu1: 0.2
-    viscous_torque_mu2: 0.2
-  hindwing:                    # hindwing, in the forewing's slipstream
-    span_mm: 26.9
-    mean_chord_mm: 7.68
-    mass_mg: 1.219             # 1 % of the body mass (Table 5-2)
-    thickness_mm: 0.1          # not given in the thesis (docs/MODEL.md section 2)
-    shape: tear_drop           # Eq. 3-1; the real wing of Table 3-3: dragonfly_hindwing_real
-    drag_coefficient_0: 0.14
-    drag_coefficient_90: 2.85
-    rotational_coefficient: 3.141592653589793
-    viscous_torque_mu1: 0.2
-    viscous_torque_mu2: 0.2
+insect:                      # the library's dragonfly (python -m taichi_flap insects: each value with its source)
+  base: dragonfly
   body:                        # parasite drag 1/2 rho V^2 S C_D (docs/MODEL.md section 14). ESTIMATE, not a
     # measurement of this insect: S from the frontal-area allometry S = 0.00813 m^0.666 (m in kg) of
     # Pennycuick et al. 1988 (birds), C_D = 0.1, the body drag coefficient of Pennycuick's bird model;

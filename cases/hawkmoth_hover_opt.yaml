@@ -9,20 +9,8 @@ description: >
   resolved (at K = 1 a hover search found P_iner = 15 W/kg where the motion needs ~60) and the
   optimiser exploits it. At K = 0.95 the reversal spans ~5 % of the cycle (20 steps at 400).
 mode: hover
-insect:                      # Appendix A, Table 5-1; coefficients Table 3-4
-  body_mass_mg: 1648.0
-  wing:
-    span_mm: 51.9
-    mean_chord_mm: 18.26
-    mass_mg: 47.0
-    thickness_mm: 0.1          # not given in the thesis (docs/MODEL.md section 2)
-    shape: tear_drop           # Eq. 3-1
-    drag_coefficient_0: 0.07
-    drag_coefficient_90: 3.06
-    rotational_coefficient: 3.141592653589793
-    viscous_torque_mu1: 0.2
-    viscous_torque_mu2: 0.2
-    # translational_coefficient is derived from Eq. 3-19 (1.631 for this wing)
+insect:                      # the library's hawkmoth (python -m taichi_flap insects: each value with its source)
+  base: hawkmoth
   body:                        # parasite drag 1/2 rho V^2 S C_D (docs/MODEL.md section 14). ESTIMATE, not a
     # measurement of this insect: S from the frontal-area allometry S = 0.00813 m^0.666 (m in kg) of
     # Pennycuick et al. 1988 (birds), C_D = 0.1, the body drag coefficient of Pennycuick's bird model

@@ -8,20 +8,7 @@ description: >
   same magnitudes with negative lift), and C_eta = 4.5. C_eta was CHOSEN from the grid 3.5..5 as the
   value closest to the table's P/W (C_eta 3.5 -> -4.9 %, 5 -> +2.1 % in P/W; L/W +3.8..+4.5 %):
   it is a fitted unstated parameter, not a prediction.
-insect:                      # Appendix A, Table 5-1; coefficients Table 3-4
-  body_mass_mg: 1648.0
-  wing:
-    span_mm: 51.9
-    mean_chord_mm: 18.26
-    mass_mg: 47.0
-    thickness_mm: 0.1          # not given in the thesis (docs/MODEL.md section 2)
-    shape: tear_drop           # Eq. 3-1
-    drag_coefficient_0: 0.07
-    drag_coefficient_90: 3.06
-    rotational_coefficient: 3.141592653589793
-    viscous_torque_mu1: 0.2
-    viscous_torque_mu2: 0.2
-    # translational_coefficient is derived from Eq. 3-19 (1.631 for this wing)
+insect: hawkmoth                # the library's insect (python -m taichi_flap insects: each value with its source)
 flight:
   speed_m_s: 0.0
 kinematics:

@@ -2,20 +2,7 @@ name: hawkmoth_table_4_1_V4
 description: >
   Hawk moth at V = 4 m/s with the optimised kinematics of thesis Table 4-1, evaluated with and
   without induced flow (Table 4-3) and for the tear-drop and the real wing shape (Table 4-4).
-insect:                      # Appendix A, Table 5-1; coefficients Table 3-4
-  body_mass_mg: 1648.0
-  wing:
-    span_mm: 51.9
-    mean_chord_mm: 18.26
-    mass_mg: 47.0
-    thickness_mm: 0.1          # not given in the thesis (docs/MODEL.md section 2)
-    shape: tear_drop           # Eq. 3-1
-    drag_coefficient_0: 0.07
-    drag_coefficient_90: 3.06
-    rotational_coefficient: 3.141592653589793
-    viscous_torque_mu1: 0.2
-    viscous_torque_mu2: 0.2
-    # translational_coefficient is derived from Eq. 3-19 (1.631 for this wing)
+insect: hawkmoth                # the library's insect (python -m taichi_flap insects: each value with its source)
 compare_shapes: [tear_drop, hawkmoth_real]   # Eq. 3-1 and Eq. 3-2 / Table 3-2
 flight:
   speed_m_s: 4.0

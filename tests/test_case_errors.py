@@ -10,7 +10,10 @@ from taichi_flap.case import CaseError, load_case
 from taichi_flap.cli import main
 from conftest import CASES
 
+from taichi_flap.case import insects
+
 BASE = yaml.safe_load((CASES / "hawkmoth_table_4_1_V3.yaml").read_text())
+BASE["insect"] = insects.resolve(BASE["insect"])[0]  # the library's hawk moth as a full section (its keys are mutated)
 
 
 def write_case(tmp_path, mutate):

@@ -19,6 +19,8 @@ from taichi_flap.model.options import OPTIONS
 from taichi_flap.model.parameters import PARAMETERS
 from conftest import CASES
 
+from taichi_flap.case import insects  # noqa: E402
+
 BASE = yaml.safe_load((CASES / "hawkmoth_table_4_1_V3.yaml").read_text())
 KINEMATICS = BASE["kinematics"]
 
@@ -120,6 +122,7 @@ def test_defaults_in_case_units_and_sources():
 
 def test_a_case_without_optional_keys_takes_the_dataclass_defaults(tmp_path):
     data = copy.deepcopy(BASE)
+    data["insect"] = insects.resolve(data["insect"])[0]  # the library insect as a full section
     data["insect"]["wing"] = {k: data["insect"]["wing"][k] for k in ("span_mm", "mean_chord_mm", "mass_mg")}
     for key in ("model", "resolution", "engine", "flight"):
         data.pop(key, None)

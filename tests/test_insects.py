@@ -20,14 +20,22 @@ def test_every_value_has_a_source_or_says_it_is_borrowed():
             assert key in flat, (name, key)  # no source for a value that is not there
 
 
-@pytest.mark.parametrize("name,case", [("hawkmoth", "hawkmoth_hover_sun_du.yaml"), ("dragonfly", "dragonfly_accel.yaml")])
-def test_thesis_insects_match_the_bundled_cases(name, case):
-    """The library's thesis insects are the insect sections of the thesis cases (Tables 5-1, 5-2, 3-4)."""
-    bundled = yaml.safe_load((CASES / case).read_text())["insect"]
-    # the optimisation cases add a body for its parasite drag: an estimate (docs/MODEL.md section 14),
-    # not part of the thesis's morphology, so the library's thesis records leave it out
-    bundled.pop("body", None)
-    assert insects.record(name)["insect"] == bundled
+@pytest.mark.parametrize("case", sorted(p.name for p in CASES.glob("*.yaml")))
+def test_bundled_cases_name_their_insect_from_the_library(case):
+    """The morphology is written once, in the library: a bundled case names its insect (`insect: name`,
+    or `base: name` with a body added; issue 18). The thesis's insects are those of Tables 5-1, 5-2
+    and 3-4, which the library records cite; ol_plunge.yaml (a 2-D plunging plate of chord 1 m) is no
+    insect of the library and keeps its own section."""
+    section = yaml.safe_load((CASES / case).read_text())["insect"]
+    if case == "ol_plunge.yaml":
+        assert isinstance(section, dict) and "base" not in section
+        return
+    name = section if isinstance(section, str) else section["base"]
+    assert name in insects.available()
+    if isinstance(section, dict):
+        # the optimisation cases add a body for its parasite drag: an estimate (docs/MODEL.md section 14),
+        # not part of the thesis's morphology, so the library's records leave it out
+        assert set(section) <= {"base", "body"}, section
 
 
 def test_overrides_replace_key_by_key_and_silence_their_notice():

@@ -25,7 +25,7 @@ import numpy as np
 from ..model import kinematic_forms
 from ..model.parameters import (BY_KEY, FIELD_ALIASES, FORM, FORM_FOURIER, I_FREQUENCY, I_STROKE_PLANE,
     PARAMETERS, SERIES_ANGLES, SERIES_FIELD_TERMS, SERIES_SYMBOLS, PairLayout)
-from .read import CaseError, checked, raise_all, suggestion
+from .read import CaseError, checked, raise_all, suggestion, unknown_key_error
 from .schema import PAIR_NAMES
 
 FORM_KEY = "form"
@@ -85,8 +85,8 @@ def _thesis_slots(path, data, prefix, allow_bounds, errors):
         elif name in BY_KEY:
             given[name] = (name, value, 1.0)
         elif name != FORM_KEY:
-            errors.append(CaseError(path, f"{prefix}.{name}", "unknown key" + suggestion(name, [*BY_KEY, *FIELD_ALIASES])
-                                    + "; allowed keys here: " + ", ".join([*BY_KEY, *FIELD_ALIASES, FORM_KEY])))
+            errors.append(unknown_key_error(path, f"{prefix}.{name}", name, [*BY_KEY, *FIELD_ALIASES],
+                                            [*BY_KEY, *FIELD_ALIASES, FORM_KEY]))
     slots = {}
     for p in PARAMETERS:
         if p.key not in given or given[p.key][1] is None:
@@ -114,8 +114,7 @@ def _series_block(path, block, key, allow_bounds, errors):
     allowed = ("mean", "amplitude", "phase", "cos", "sin")
     for name in block:
         if name not in allowed:
-            errors.append(CaseError(path, f"{key}.{name}", "unknown key" + suggestion(name, allowed)
-                                    + "; allowed keys here: " + ", ".join(allowed)))
+            errors.append(unknown_key_error(path, f"{key}.{name}", name, allowed))
     kinds = [k for k, parts in SERIES_PARTS.items() if any(part in block for part in parts)]
     if len(kinds) > 1:
         errors.append(CaseError(path, key, "give amplitude/phase or cos/sin, not both"))
@@ -179,8 +178,7 @@ def _series_slots(path, data, prefix, allow_bounds, errors):
     allowed = [FORM_KEY, *COMMON_KEYS, *names]
     for name in data:
         if name not in allowed:
-            errors.append(CaseError(path, f"{prefix}.{name}", "unknown key" + suggestion(name, allowed)
-                                    + "; allowed keys with form fourier: " + ", ".join(allowed)))
+            errors.append(unknown_key_error(path, f"{prefix}.{name}", name, allowed, where="with form fourier"))
     slots = _common_slots(path, data, prefix, allow_bounds, errors)
     blocks, kinds = {}, set()
     for angle, aliases in SERIES_BLOCKS.items():
@@ -209,8 +207,8 @@ def _series_slots(path, data, prefix, allow_bounds, errors):
 def _time_series_slots(path, data, prefix, errors, base_dir):
     for name in data:
         if name not in TIME_SERIES_KEYS:
-            errors.append(CaseError(path, f"{prefix}.{name}", "unknown key" + suggestion(name, TIME_SERIES_KEYS)
-                                    + "; allowed keys with form time_series: " + ", ".join(TIME_SERIES_KEYS)))
+            errors.append(unknown_key_error(path, f"{prefix}.{name}", name, TIME_SERIES_KEYS,
+                                            where="with form time_series"))
     slots = _common_slots(path, data, prefix, False, errors, required=(PARAMETERS[I_STROKE_PLANE].key,))
     table = data.get("table")
     if table is None:

@@ -72,12 +72,18 @@ def typed(path, key, value, kind):
     raise AssertionError(kind)
 
 
+def unknown_key_error(path, key, name, allowed, listing=None, where="here") -> CaseError:
+    """The error of one unknown key `name` (at `key`): a "did you mean" among `allowed` for a near
+    miss, and the keys allowed `where` (listing: `allowed` unless given)."""
+    listing = ", ".join(allowed if listing is None else listing)
+    return CaseError(path, key, f"unknown key{suggestion(name, allowed)}; allowed keys {where}: {listing}")
+
+
 def reject_unknown(path, prefix, data, allowed, sort=True):
     """Every unknown key of the mapping, each with a "did you mean" for a near miss."""
     unknown = sorted(set(map(str, data)) - set(map(str, allowed)))
-    listing = ", ".join(sorted(allowed) if sort else allowed)
-    raise_all([CaseError(path, f"{prefix}.{name}" if prefix else name,
-                         f"unknown key{suggestion(name, allowed)}; allowed keys here: {listing}") for name in unknown])
+    raise_all([unknown_key_error(path, f"{prefix}.{name}" if prefix else name, name, allowed,
+                                 sorted(allowed) if sort else allowed) for name in unknown])
 
 
 def section(path, data, prefix, keys) -> dict:

@@ -38,8 +38,10 @@ import numpy as np
 
 from . import reference_momentum as momentum
 from ..model.insect import (SECTION_LIFT_SLOPE, GRAVITY, WINGS_PER_PAIR, FlightCondition, Insect,
-    ModelOptions, Resolution, Wing)
-from ..model.options import DICKINSON_1999_DRAG, DICKINSON_1999_LIFT, SINUSOIDAL_DRAG, SINUSOIDAL_LIFT
+    ModelOptions, Resolution, Wing, mass_per_span)
+from ..model.cycle_means import cycle_mean, ideal_induced_power, induced_power_factor
+from ..model.options import (DEGENERATE_EPSILON, DICKINSON_1999_DRAG, DICKINSON_1999_LIFT, SINUSOIDAL_DRAG,
+    SINUSOIDAL_LIFT, history_element)
 from ..model.kinematic_forms import fourier_series
 from ..model.parameters import (FORM_FOURIER, I_FREQUENCY, I_STROKE_PLANE, PARAMETERS, PARAMETERS_14,
     SERIES_SYMBOLS, PairLayout)
@@ -205,7 +207,7 @@ def wing_geometry(wing: Wing, n_span: int) -> dict:
     dr = R / n_span
     r = (np.arange(n_span) + 0.5) * dr  # element midpoints
     c = _chord(wing, r, chord_hat_integral)
-    m_prime = wing.mass * c / (np.sum(c) * dr)  # Eq. 3-15 mass per unit span, normalised so Σm'dr = m_wing (§2)
+    m_prime = mass_per_span(wing, c, dr)  # Eq. 3-15 mass per unit span, normalised so Σm'dr = m_wing (§2)
 
     # radius of gyration r2 = sqrt(∫c r² dr / S), integral by the same midpoint rule as the area
     rq = x * R
@@ -572,7 +574,7 @@ def solve_induction(v_y, v_z, cos_eta, sin_eta, eta, r_hat, sigma, C_t, wing: Wi
         sin_psi, cos_psi = np.sin(psi), np.cos(psi)
         Cy = CL * sin_psi + CD * cos_psi  # Eq. 3-32
         Cz = CL * cos_psi - CD * sin_psi  # Eq. 3-32
-        degenerate_now = (np.abs(sin_psi) < 1e-12) | (np.abs(cos_psi) < 1e-12)  # 0/0 momentum relations (§6 step 6)
+        degenerate_now = (np.abs(sin_psi) < DEGENERATE_EPSILON) | (np.abs(cos_psi) < DEGENERATE_EPSILON)  # 0/0 momentum relations (§6 step 6)
 
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             r_hat_i = r_hat[idx]
@@ -871,12 +873,6 @@ def negative_power_treated(power, negative_power: str):
     raise ValueError(f"unknown negative_power {negative_power!r}")
 
 
-def cycle_mean(x):
-    """Cycle mean over the n_t points by the trapezoidal rule (§11), along axis 1."""
-    n = x.shape[1]
-    return (np.sum(x, axis=1) - 0.5 * (x[:, 0] + x[:, -1])) / (n - 1)
-
-
 def reduce_cycle(kin: PairKinematics, sums: PairSums, geometry: dict, *, m_insect: float, rho: float) -> dict:
     """Stage 6 (§11): this pair's cycle means over its own cycle, each (P,): L/W, T/W, the treated
     powers per body mass, and the numerators / denominator of the mean C_L, C_D (§11, §12)."""
@@ -945,7 +941,7 @@ def evaluate_pair(params14, wing: Wing, *, m_insect, speed, rho, d_hat, options:
     counters = counters or mom.counters
     loads = element_loads(kin, flow, a, ap, geometry, wing, options, rho, mom.dw_y, mom.dw_z)
     sums = span_sums_and_power(kin, flow, loads, geometry, m_insect=m_insect, d_hat=d_hat, options=options)
-    k75 = int(math.floor(0.75 * n_s))
+    k75 = history_element(n_s)
     res = dict(
         t=kin.t,
         **reduce_cycle(kin, sums, geometry, m_insect=m_insect, rho=rho),
@@ -1108,10 +1104,9 @@ def evaluate(params, insect: Insect, flight: FlightCondition, options: ModelOpti
     # t̂ over the larger pair disc
     thrust = np.sum(np.stack([np.sum(res["force_aero_mean"] * results[0]["t_hat"], axis=-1) for res in results]), axis=0)
     disc_by_pair = by_pair("disc_area")
-    p_ideal = np.maximum(thrust, 0.0) ** 1.5 / np.sqrt(2.0 * common["rho"] * np.max(disc_by_pair, axis=1))
+    p_ideal = ideal_induced_power(thrust, common["rho"], np.max(disc_by_pair, axis=1))
     out["ideal_induced_power_per_kg"] = p_ideal / m_insect
-    out["induced_power_factor"] = np.where(p_ideal > 0.0, p_aero * m_insect / np.where(p_ideal > 0.0, p_ideal, 1.0),
-                                           np.nan)
+    out["induced_power_factor"] = induced_power_factor(p_aero * m_insect, p_ideal)
     out = {k: np.asarray(val, dtype=np.float64).reshape(P) for k, val in out.items()}
     out.update(
         lift_to_weight_by_pair=lift_by_pair,

@@ -26,9 +26,11 @@ import math
 
 import numpy as np
 
+from ..model.options import MOMENTUM_BRACKET, STILL_ELEMENT_SPEED
+
 # the ends of the bracket in the inflow angle: tan(±BRACKET) = ±6.4e5, far beyond any induced
 # velocity the momentum balance can reach, yet finite, also in float32 (docs/MODEL.md section 6b)
-BRACKET = 0.5 * math.pi * (1.0 - 1e-6)
+BRACKET = MOMENTUM_BRACKET
 
 
 def swept_angle(stroke_angle):
@@ -90,7 +92,7 @@ def solve_annuli(blade_thrust, area, U, r_hat, air_sq, air_dot_t, rho, n_wing, t
     The unknown is φ = atan(v/U); the residual (Eq. M-3) is
     g(φ) = [blade_thrust − momentum_thrust] cos²φ / (ρ dA U²), decreasing through its root.
     """
-    U = np.maximum(U, 1e-12)  # a still element (no flapping, no flight) has v = 0 at the root of g
+    U = np.maximum(U, STILL_ELEMENT_SPEED)  # a still element (no flapping, no flight) has v = 0 at the root of g
 
     def residual(phi):
         v = U * np.tan(phi)

@@ -11,7 +11,8 @@ import sys
 import numpy as np
 
 from .. import model
-from ..model.options import ARCHES, OPTION, PRECISIONS
+from ..model.cycle_means import cycle_mean, ideal_induced_power, induced_power_factor
+from ..model.options import ARCHES, OPTION, PRECISIONS, history_element
 from ..model.parameters import FORM_FOURIER, FORM_PARAMETERS_14, PARAMETERS_14
 
 _TAICHI_STATE: dict = {}
@@ -112,7 +113,7 @@ class Engine:
         for slot, name in enumerate(b.OPTION_SLOTS):
             opts[slot] = OPTION[name].code(getattr(options, name))
         opts[b.O_MAXIT] = int(options.induction.max_iterations)
-        opts[b.O_K75] = int(np.floor(0.75 * n_span))
+        opts[b.O_K75] = history_element(n_span)
         return opts
 
     def _stations(self, insect, n_span):
@@ -120,7 +121,7 @@ class Engine:
         rows = []
         for wing in insect.pairs:
             r, dr, c = model.span_stations(wing, n_span)
-            rows.append((r, c, wing.mass * c / (np.sum(c) * dr)))
+            rows.append((r, c, model.mass_per_span(wing, c, dr)))
         return [np.ascontiguousarray(np.stack([row[j] for row in rows]), dtype=self._dtype) for j in range(3)]
 
     def _load_coefficient_table(self, table):
@@ -215,10 +216,9 @@ class Engine:
         stroke = np.max(state[:, :, :, b.M_PHI], axis=2) - np.min(state[:, :, :, b.M_PHI], axis=2)  # (P, n_pairs)
         disc = np.stack([model.disc_area(wing, stroke[:, w], options.disc_area)
                          for w, wing in enumerate(insect.pairs)], axis=1)
-        p_ideal = np.maximum(thrust, 0.0) ** 1.5 / np.sqrt(2.0 * flight.air_density * np.max(disc, axis=1))
+        p_ideal = ideal_induced_power(thrust, flight.air_density, np.max(disc, axis=1))
         out["ideal_induced_power_per_kg"] = p_ideal / insect.body_mass
-        out["induced_power_factor"] = np.where(
-            p_ideal > 0.0, out["power_aero_per_kg"] * insect.body_mass / np.where(p_ideal > 0.0, p_ideal, 1.0), np.nan)
+        out["induced_power_factor"] = induced_power_factor(out["power_aero_per_kg"] * insect.body_mass, p_ideal)
         out["disc_area_m2_by_pair"] = disc
         v = np.zeros((n_p, n_pairs, n_s)) if momentum["iterations"] is None else momentum["v"].astype(np.float64)
         weights = r.astype(np.float64)[None, :, :]  # dA_k is proportional to r_k on each pair's disc
@@ -318,9 +318,6 @@ def storage_limits(steps, aero_channels, inertial_channels, negative_power: str)
     perfect storage, the cycle mean of the signed sum; trapezoidal cycle means (section 11) over
     each pair's own cycle, added over the pairs."""
     st = np.asarray(steps, dtype=np.float64)
-
-    def cycle_mean(x):  # row by row, so that a row's result does not depend on the batch
-        return (np.sum(x, axis=1) - 0.5 * (x[:, 0] + x[:, -1])) / (x.shape[1] - 1)
 
     zero = np.zeros(st.shape[0])
     perfect = np.zeros(st.shape[0])

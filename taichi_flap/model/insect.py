@@ -12,9 +12,6 @@ import math
 import numpy as np
 
 from .options import COEFFICIENT_TABLE_MAX_ROWS, OPTION, OPTIONS
-# The kinematic parameters are declared in taichi_flap.model.parameters (their order: docs/MODEL.md
-# section 1); N_PARAMETERS is re-exported here for the engine, the reference and the tests.
-from .parameters import N_PARAMETERS  # noqa: F401
 
 AIR_DENSITY = 1.225  # kg/m^3 (3.1.4)
 GRAVITY = 9.81  # m/s^2 (Eq. 3-20)
@@ -310,6 +307,12 @@ def span_stations(wing: Wing, n_span: int):
     dr = wing.span / n_span
     r = (np.arange(n_span) + 0.5) * dr
     return r, dr, chord(wing, r)
+
+
+def mass_per_span(wing: Wing, c, dr: float):
+    """m' = m_wing c / (sum(c) dr), kg/m at the stations of chord c: the wing's mass spread in
+    proportion to the chord, normalised so that sum(m' dr) = m_wing (docs/MODEL.md section 2)."""
+    return wing.mass * c / (np.sum(c) * dr)
 
 
 def radius_of_gyration(wing: Wing) -> float:

@@ -9,6 +9,7 @@ this table. Plain data, standard library only: the kernels import it too.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 
 @dataclass(frozen=True)
@@ -92,6 +93,18 @@ DICKINSON_1999_DRAG = (1.92, -1.55, 2.04, -9.82)  # C_D = c0 + c1 cos(c2 alpha_d
 SINUSOIDAL_LIFT = 1.2  # C_L = 1.2 sin 2 alpha
 SINUSOIDAL_DRAG = (0.4, 2.0)  # C_D = 0.4 + 2 sin^2 alpha
 COEFFICIENT_TABLE_MAX_ROWS = 256  # rows of a coefficient table the kernels hold
+
+# -- numerical settings of the method, shared by the kernels and the reference (settings, not physics
+# that the two implementations cross-check)
+HISTORY_STATION = 0.75  # the per-step histories are recorded at this fraction of the span (75 %)
+MOMENTUM_BRACKET = 0.5 * math.pi * (1.0 - 1e-6)  # ends of the inflow-angle bracket, tan = ±6.4e5 (docs/MODEL.md 6b)
+DEGENERATE_EPSILON = 1e-12  # |sin psi| or |cos psi| below it: the thesis's momentum relations are 0/0 (section 6)
+STILL_ELEMENT_SPEED = 1e-12  # m/s: an element slower than this is still (no flapping, no flight): v = 0 (6b)
+
+
+def history_element(n_span: int) -> int:
+    """The span element of the per-step histories: floor(HISTORY_STATION n_span)."""
+    return int(math.floor(HISTORY_STATION * n_span))
 INDUCED_FLOW_THESIS = OPTION["induced_flow"].code("thesis")
 INDUCED_FLOW_MOMENTUM = OPTION["induced_flow"].code("momentum")
 DISC_AREA_FULL = OPTION["disc_area"].code("full")

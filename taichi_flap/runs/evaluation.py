@@ -18,6 +18,7 @@ from . import folder as run_folder, spanwise
 from ..case import PAIR_NAMES, Case, kinematics_to_case_units
 from .warnings import evaluation_warnings, warning
 from .names import SPANWISE, TIME_HISTORY, pair_prefix
+from ..model.options import history_element
 from ..model.parameters import FORM_PARAMETERS_14, I_STROKE_PLANE, I_WEAVING_PHASE, split_pairs
 from .files import write_csv, write_json
 
@@ -231,7 +232,7 @@ def history_station(case: Case, pair: int = 0) -> tuple:
     wing = case.insect.pairs[pair]
     n = int(case.resolution.span_elements)
     r, _, c = model.span_stations(wing, n)
-    k = int(math.floor(0.75 * n))
+    k = history_element(n)
     return float(r[k] / wing.span), float(c[k] / wing.span)
 
 

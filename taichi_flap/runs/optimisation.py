@@ -17,7 +17,6 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 import math
 from pathlib import Path
-import sys
 import time
 
 import numpy as np
@@ -31,6 +30,7 @@ from .warnings import optimisation_warnings
 from .evaluation import run_evaluation, settings_of
 from ..model.flight import DEFAULT_OBJECTIVES, FlightMode, body_drag_to_weight
 from .names import ITERATION_HISTORY
+from .progress import ProgressLine, duration
 from .files import write_csv, write_json
 
 HISTORY_COLUMNS = ("iteration", "evaluations", "wall_time_s", "best_cost", "best_violation", "best_feasible",
@@ -76,10 +76,9 @@ class Progress:
 
     def __init__(self, total_iterations, stream=None, every=None, objective="min_power"):
         self.objective = objective
-        self.stream = stream or sys.stderr  # progress apart from the results (stdout)
-        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.line = ProgressLine(stream)
         self.total = total_iterations
-        self.every = every or (1 if self.tty else max(1, total_iterations // 40))
+        self.every = every or (1 if self.line.tty else max(1, total_iterations // 40))
         self.t0 = time.perf_counter()
         self.start_iteration = None
 
@@ -93,8 +92,7 @@ class Progress:
         done = it - self.start_iteration
         rate = (row["evaluations"] - self.evals0) / elapsed if elapsed > 0 and done > 0 else float("nan")
         speed = f"{rate:7.0f} eval/s" if math.isfinite(rate) else "   - eval/s"
-        left = (self.total - it) * elapsed / done if done > 0 else float("nan")
-        eta = "-" if not math.isfinite(left) else (f"{left / 60:.1f} min" if left > 90 else f"{left:.0f} s")
+        eta = duration((self.total - it) * elapsed / done if done > 0 else None)
         goal = ""
         if self.objective == "max_efficiency":
             goal = f"best eta {-row['best_cost']:.4f}  "
@@ -103,16 +101,10 @@ class Progress:
         line = (f"iteration {it:4d}/{self.total}  {goal}P/W {row['best_power_to_weight_W_per_kg']:8.3f} W/kg  "
                 f"L/W {row['best_lift_to_weight']:.3f}  {'feasible' if row['best_feasible'] else 'INFEASIBLE'}  "
                 f"swarm feasible {100 * row['feasible_fraction']:5.1f} %  {speed}  time left <= {eta}")
-        if self.tty:
-            self.stream.write("\r" + line)
-        elif it % self.every == 0 or it == self.total:
-            self.stream.write(line + "\n")
-        self.stream.flush()
+        self.line.status(line, it % self.every == 0 or it == self.total)
 
     def close(self):
-        if self.tty:
-            self.stream.write("\n")
-            self.stream.flush()
+        self.line.close()
 
 
 # ---------------------------------------------------------------------------------------------

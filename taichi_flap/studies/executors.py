@@ -30,6 +30,7 @@ import traceback
 from typing import Any, Callable
 
 from ..runs import folder as run_folder
+from ..runs.progress import ProgressLine, duration
 from ..runs.files import read_json, write_json
 
 TASK_FILE = "task.json"  # which study (token) last ran this folder's task, where and when
@@ -295,13 +296,12 @@ class StudyProgress:
     task_times: list = field(default_factory=list)
 
     def __post_init__(self):
-        self.stream = self.stream or sys.stderr
-        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.line = ProgressLine(self.stream)
         self.t0 = time.perf_counter()
         self._last = None
 
     def note(self, text):
-        self._write(text, final=True)
+        self.line.note(text)
 
     def update(self, running=None):
         if running is not None:
@@ -338,28 +338,14 @@ class StudyProgress:
     def _status(self):
         left = self.total - self.closed
         queued = max(0, left - self.running)
-        eta = self.eta_s()
-        eta_text = "-" if eta is None else (f"{eta / 60:.1f} min" if eta > 90 else f"{eta:.0f} s")
+        eta_text = duration(self.eta_s())
         line = (f"study: {self.finished + self.taken}/{self.total} done"
                 + (f" ({self.taken} from before)" if self.taken else "")
                 + f", {self.running} running, {queued} queued, {self.failed} failed, "
                 f"elapsed {time.perf_counter() - self.t0:.0f} s, ETA {eta_text}")
         key = (self.closed, self.running, self.failed)
-        if self.tty:
-            self.stream.write("\r\x1b[2K" + line)
-            self.stream.flush()
-        elif key != self._last:
-            self._write(line)
+        self.line.status(line, key != self._last)
         self._last = key
 
-    def _write(self, text, final=False):
-        if self.tty:
-            self.stream.write("\r\x1b[2K" + text + "\n")
-        else:
-            self.stream.write(text + "\n")
-        self.stream.flush()
-
     def close(self):
-        if self.tty:
-            self.stream.write("\n")
-            self.stream.flush()
+        self.line.close()

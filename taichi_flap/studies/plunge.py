@@ -12,6 +12,7 @@ import time
 import numpy as np
 
 from .. import model
+from ..model.options import history_element
 from ..case import Case, CaseError
 from ..runs.evaluation import evaluate_case, figures_of, settings_of
 from ..runs.files import write_csv
@@ -47,7 +48,7 @@ def run_plunge(case: Case, out_dir, engine, figures=True, pdf=False) -> dict:
     t = on["time"][0]
     x = t / t[-1]
     n_s = case.resolution.span_elements
-    k75 = int(math.floor(0.75 * n_s))
+    k75 = history_element(n_s)
     r75 = (k75 + 0.5) * wing.span / n_s
     c75 = float(model.chord(wing, r75))
     z75 = r75 * on["tip_path"][0][:, 2]  # vertical position of the 75 % element, m
