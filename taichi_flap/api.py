@@ -33,7 +33,7 @@ def load_case(case) -> Case:
         return case
     path = Path(case)
     if not path.exists() and not path.suffix:
-        from .tools.thesis_comparison import case_path
+        from .cases import case_path
 
         path = case_path(str(case) + ".yaml")
     return _load_case_file(path)
@@ -116,7 +116,7 @@ class Results:
         """Member i's figures with the keys of summary.json (lift_to_weight, thrust_to_weight,
         power_to_weight_W_per_kg {aero, inertial, total}, mean_lift_coefficient, ..., induction)
         and its kinematics in case units."""
-        from .runs.evaluation import figures_of
+        from .drivers.evaluation import figures_of
 
         out = figures_of(self.raw, i)
         out["kinematics"] = to_case_units(self.params[i], self.case.pair_layouts)
@@ -125,7 +125,7 @@ class Results:
     def history(self, i=0) -> dict:
         """Member i's time histories, the columns of time_history.csv (time_s, lift_to_weight, ...,
         weaving_angle_deg, ...; docs/OUTPUTS.md), with and without induced flow."""
-        from .runs.evaluation import evaluate_case, history_columns
+        from .drivers.evaluation import evaluate_case, history_columns
 
         member = replace(self.case, parameters=self.params[i], resolution=self.resolution)
         on, off = evaluate_case(member, _engine_for(self.case))
@@ -163,7 +163,7 @@ def optimise(case, out_dir, resume=False, figures=True, replace=False) -> dict:
     if is_multistart(case.optimise):  # seeds / restarts: one task per seed (docs/SCALING.md)
         eng = _engine_for(case) if case.optimise.executor == "in_process" else None
         return run_multistart(case, out_dir, eng, resume=resume, figures=figures, replace=replace)
-    from .runs.optimisation import run_optimisation
+    from .drivers.optimisation import run_optimisation
 
     return run_optimisation(case, out_dir, _engine_for(case), resume=resume, figures=figures, replace=replace)
 

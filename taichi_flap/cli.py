@@ -114,7 +114,7 @@ def _run(args) -> int:
             print(f"notice: {notice}", file=sys.stderr)
         if case.mode != "evaluate":
             return _run_optimisation(case, out_dir, args)
-        from .runs.evaluation import run_evaluation
+        from .drivers.evaluation import run_evaluation
 
         summary = run_evaluation(case, out_dir, _engine_for(case.engine), figures=not args.no_figures)
         _extra_figures(out_dir, args)
@@ -212,7 +212,7 @@ def _run_study(case, out_dir, args) -> int:
 
 def _run_optimisation(case, out_dir, args) -> int:
     from .studies.multistart import is_multistart
-    from .runs.optimisation import run_optimisation
+    from .drivers.optimisation import run_optimisation
 
     if case.sweep or is_multistart(case.optimise):
         return _run_study(case, out_dir, args)

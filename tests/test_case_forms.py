@@ -117,7 +117,7 @@ def test_library_insect_with_overrides_and_notices(tmp_path):
 
 
 def test_fourier_optimisation_bounds_per_coefficient(tmp_path):
-    from taichi_flap.runs.optimisation import ParameterSpace
+    from taichi_flap.drivers.optimisation import ParameterSpace
 
     params = {"form": "fourier", "frequency_hz": [20.0, 30.0], "stroke_plane_angle_deg": 0.0,
               "weaving_angle_deg": {"mean": 0.0, "amplitude": [[40.0, 70.0], 2.0], "phase": [90.0, [-180.0, 180.0]]},

@@ -9,7 +9,7 @@ import yaml
 from conftest import CASES
 from taichi_flap.runs import warnings as checks
 from taichi_flap.case import load_case
-from taichi_flap.runs.evaluation import run_evaluation
+from taichi_flap.drivers.evaluation import run_evaluation
 
 # bundled evaluation case -> the warnings it must raise (all others must stay silent)
 BUNDLED = {

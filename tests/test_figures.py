@@ -201,7 +201,7 @@ def test_history_columns_agree_with_the_summary(runs):
         assert np.max(np.abs(np.diff(a))) < 90.0
         assert np.allclose(np.mod(a - h[pre + "alpha_75_deg"] + 1e-9, 180.0), 1e-9, atol=1e-6)
         # spanwise.npz (the reference's element loads): the span sums give the engine's L/W per pair
-        from taichi_flap.runs import spanwise
+        from taichi_flap.drivers import spanwise
 
         arrays = np.load(runs[run] / "spanwise.npz")
         prefixes = ["forewing.", "hindwing."] if "by_pair" in s else [""]

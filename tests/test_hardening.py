@@ -12,14 +12,15 @@ import numpy as np
 import pytest
 import yaml
 
-from taichi_flap.runs import optimisation, folder as run_folder, workload
+from taichi_flap.drivers import optimisation
+from taichi_flap.runs import folder as run_folder, workload
 from taichi_flap.optimise import pso
 from taichi_flap.runs import checkpoint, files
 from taichi_flap.case import strict_yaml
 from taichi_flap.case import CaseError, case_from_mapping, load_case
 from taichi_flap.cli import main
-from taichi_flap.runs.evaluation import run_evaluation
-from taichi_flap.runs.optimisation import run_optimisation
+from taichi_flap.drivers.evaluation import run_evaluation
+from taichi_flap.drivers.optimisation import run_optimisation
 from taichi_flap.runs.folder import RunFolderError
 from taichi_flap.studies.sweep import value_label
 from conftest import CASES, ROOT

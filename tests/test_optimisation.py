@@ -7,7 +7,7 @@ import yaml
 
 from taichi_flap.case import load_case
 from taichi_flap.cli import main
-from taichi_flap.runs.optimisation import run_optimisation
+from taichi_flap.drivers.optimisation import run_optimisation
 from taichi_flap.runs.files import read_csv
 from conftest import CASES
 

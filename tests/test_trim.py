@@ -12,7 +12,7 @@ import yaml
 from taichi_flap import model
 from taichi_flap.case import CaseError, load_case
 from taichi_flap.model.flight import THRUST_TO_WEIGHT_TOLERANCE, FlightMode, body_drag_to_weight
-from taichi_flap.runs.optimisation import flight_mode_of, run_optimisation
+from taichi_flap.drivers.optimisation import flight_mode_of, run_optimisation
 from conftest import CASES
 
 
@@ -126,7 +126,7 @@ def test_hover_optimum_of_a_tiny_case_is_trimmed(tmp_path, engine):
 
 def test_evaluation_reports_body_drag_and_net_horizontal_force(engine):
     """An evaluation at 4 m/s with a body: summary figures carry D/W and F_h = T/W - D/W."""
-    from taichi_flap.runs.evaluation import flight_figures
+    from taichi_flap.drivers.evaluation import flight_figures
 
     case = load_case(CASES / "hawkmoth_table_4_1_V4.yaml")
     case = replace(case, insect=replace(case.insect, body=model.Body(drag_area=50e-6)),

@@ -5,7 +5,7 @@ import pytest
 
 from taichi_flap import model
 from taichi_flap.case import load_case
-from taichi_flap.runs.evaluation import evaluate_case, figures_of
+from taichi_flap.drivers.evaluation import evaluate_case, figures_of
 from conftest import CASES, HAWKMOTH, table_4_1
 
 FULL = model.Resolution(100, 1000)

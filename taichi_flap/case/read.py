@@ -10,8 +10,7 @@ import numpy as np
 from .. import model
 from . import strict_yaml
 from ..model.options import INDUCED_FLOW_BOOLEANS, OPTION
-from .schema import (INDUCTION_KEYS, MODEL_KEYS, MOMENTUM_KEYS, REQUIRED, RESOLUTION_KEYS,
-    WING_KEYS)
+from .schema import INDUCTION_KEYS, MODEL_KEYS, MOMENTUM_KEYS, REQUIRED, RESOLUTION_KEYS, WING_KEYS
 
 
 class CaseError(Exception):

@@ -6,5 +6,5 @@ The names of `insect` (Insect, Wing, ModelOptions, FlightCondition, Resolution, 
 so `from taichi_flap import model; model.Insect(...)` reads as before.
 """
 from .insect import *  # noqa: F401,F403  (the public model inputs)
-from .insect import (AIR_DENSITY, AREA_QUADRATURE_POINTS, DRAGONFLY_EDGES, GRAVITY, HAWKMOTH_LOWER,  # noqa: F401
-                     HAWKMOTH_UPPER, REAL_WING_SCALINGS, SECTION_LIFT_SLOPE, SHAPES, WINGS_PER_PAIR)
+from .insect import (AIR_DENSITY, AREA_QUADRATURE_POINTS, DRAGONFLY_EDGES, GRAVITY, HAWKMOTH_LOWER,
+    HAWKMOTH_UPPER, REAL_WING_SCALINGS, SECTION_LIFT_SLOPE, SHAPES, WINGS_PER_PAIR)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 TIME_HISTORY = "time_history.csv"  # an evaluation: one row per time step of the cycle
 ITERATION_HISTORY = "iteration_history.csv"  # an optimisation: one row per PSO iteration
-SPANWISE = "spanwise.npz"  # an evaluation: per-element distributions (taichi_flap.runs.spanwise)
+SPANWISE = "spanwise.npz"  # an evaluation: per-element distributions (taichi_flap.drivers.spanwise)
 SWEEP_TABLE = "sweep.csv"  # a sweep: one row per condition
 PAIR_NAMES = ("forewing", "hindwing")
 

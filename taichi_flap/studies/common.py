@@ -11,7 +11,7 @@ import time
 from .. import __version__, model
 from ..case import Case
 from ..runs.files import write_json
-from ..tools.thesis_comparison import case_path
+from ..cases import case_path
 
 STUDIES = ("sensitivity", "convergence", "plunge")
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from .. import model
 from ..case import Case, CaseError
-from ..runs.evaluation import settings_of
+from ..drivers.evaluation import settings_of
 from ..runs.files import write_csv
 from .common import figures_of_case, finish, run_header
 

@@ -97,7 +97,7 @@ def warm_up(case, threads=None):
     """Initialise Taichi and compile (or load from the offline cache) the kernels of `case` with one
     evaluation on a 1 x 3 grid, so that the tasks of a worker pay no init or compile."""
     from .. import model
-    from ..runs.optimisation import plan_search
+    from ..drivers.optimisation import plan_search
 
     with _LOCK:
         engine = process_engine(case.engine.arch, case.engine.precision, threads)
@@ -144,7 +144,7 @@ def run_task(task: Task, engine=None, should_stop=None) -> dict:
 
 
 def _run_task_in(task, out, engine, should_stop, t0) -> dict:
-    from ..runs.optimisation import holds_run_of, run_optimisation
+    from ..drivers.optimisation import holds_run_of, run_optimisation
     from ..runs.checkpoint import load_checkpoint
 
     checkpoint = out / "checkpoint.npz"

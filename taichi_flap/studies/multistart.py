@@ -120,7 +120,7 @@ def finished(out_dir) -> bool:
 def run_tasks(tasks, executor, stream=None) -> list:
     """Run the tasks that are not finished before (with --resume: a folder holding this task's
     finished run is kept), with one progress display on stderr; outcomes in the order of tasks."""
-    from ..runs.optimisation import holds_run_of
+    from ..drivers.optimisation import holds_run_of
 
     outcomes, todo = {}, []
     best = {}  # condition -> (rank, seed, summary) of the best finished seed so far

@@ -14,7 +14,7 @@ import numpy as np
 from .. import model
 from ..model.options import history_element
 from ..case import Case, CaseError
-from ..runs.evaluation import evaluate_case, figures_of, settings_of
+from ..drivers.evaluation import evaluate_case, figures_of, settings_of
 from ..runs.files import write_csv
 from .common import finish, run_header
 

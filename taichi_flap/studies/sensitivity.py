@@ -15,7 +15,7 @@ import numpy as np
 
 from .. import model
 from ..case import Case, CaseError, pair_kinematics_from_mapping, parameters_to_case_units
-from ..runs.evaluation import settings_of
+from ..drivers.evaluation import settings_of
 from ..runs.files import write_csv
 from .common import figures_of_case, finish, null_stream, percent_change, run_header
 
@@ -225,7 +225,7 @@ def _optimisation_case(case: Case, overrides: dict) -> Case:
 
 
 def _optimise(case: Case, out_dir, engine) -> dict:
-    from ..runs.optimisation import run_optimisation
+    from ..drivers.optimisation import run_optimisation
 
     s = run_optimisation(case, out_dir, engine, stream=null_stream(), figures=False, replace=True)  # the study owns it
     if s.get("stop_reason") == "interrupted":

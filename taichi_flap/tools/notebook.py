@@ -115,7 +115,7 @@ def _engine():
 
 
 def _case_file(summary) -> Path:
-    from .thesis_comparison import case_path
+    from ..cases import case_path
 
     given = summary.get("case_file")
     if given:
@@ -170,7 +170,7 @@ def case_of(run: Run, changes=None):
 
 
 def _figures(case, engine) -> dict:
-    from ..runs.evaluation import evaluate_case, figures_of
+    from ..drivers.evaluation import evaluate_case, figures_of
 
     on, off = evaluate_case(case, engine, histories=False)
     f = figures_of(on if case.options.induced_flow else off)

@@ -1,12 +1,11 @@
 """The thesis's numbers beside ours for the validation cases (`python -m taichi_flap validate`)."""
 from __future__ import annotations
 
-from importlib import resources
-from pathlib import Path
 
 from .. import model
 from ..case import load_case
-from ..runs.evaluation import evaluate_case, figures_of
+from ..cases import case_path
+from ..drivers.evaluation import evaluate_case, figures_of
 from ..model.options import OPTIONS
 
 # Thesis values: Table 3-6 (present result), Table 4-3 (with / without induced flow), Table 4-4
@@ -26,14 +25,6 @@ TABLE_3_9_CT = 1.631
 SUN_DU_CFD_POWER = 46.0
 STORAGE_TOTALS = (("total (components treated)", "total"), ("zero elastic storage", "total_zero_elastic_storage"),
                   ("perfect elastic storage", "total_perfect_elastic_storage"))
-
-
-def case_path(name: str) -> Path:
-    """A bundled case: the repository's cases/ folder, or the installed copy."""
-    here = Path(__file__).resolve().parent.parent / "cases" / name
-    if here.is_file():
-        return here
-    return Path(str(resources.files("taichi_flap.cases").joinpath(name)))
 
 
 # What each row claims (docs/VALIDATION.md, "Summary"): (claim, tolerance in %). "reproduced": equal

@@ -14,13 +14,14 @@ import time
 import numpy as np
 
 from .. import __version__, model
-from . import folder as run_folder, spanwise
+from ..runs import folder as run_folder
+from . import spanwise
 from ..case import PAIR_NAMES, Case, kinematics_to_case_units
-from .warnings import evaluation_warnings, warning
-from .names import SPANWISE, TIME_HISTORY, pair_prefix
+from ..runs.warnings import evaluation_warnings, warning
+from ..runs.names import SPANWISE, TIME_HISTORY, pair_prefix
 from ..model.options import history_element
 from ..model.parameters import FORM_PARAMETERS_14, I_STROKE_PLANE, I_WEAVING_PHASE, split_pairs
-from .files import write_csv, write_json
+from ..runs.files import write_csv, write_json
 
 SUMMARY_KEYS = ("lift_to_weight", "thrust_to_weight", "mean_lift_coefficient", "mean_drag_coefficient")
 
@@ -116,7 +117,7 @@ def run_evaluation(case: Case, out_dir, engine, figures=True, fig_dir=None, repl
 
 
 def _evaluate_into(case: Case, out_dir: Path, engine, figures, fig_dir) -> dict:
-    from . import validity, workload
+    from ..runs import validity, workload
 
     t0 = time.perf_counter()
     engine = workload.with_progress(engine, case)

@@ -23,15 +23,15 @@ import numpy as np
 
 from .. import __version__, model
 from ..optimise import pso
-from . import checkpoint, folder as run_folder
+from ..runs import checkpoint, folder as run_folder
 from ..case import Case, kinematics_to_case_units
-from ..case.space import ParameterSpace  # noqa: F401 (taichi_flap.runs.optimisation.ParameterSpace, as before)
-from .warnings import optimisation_warnings
+from ..case.space import (ParameterSpace)  # noqa: F401 (taichi_flap.drivers.optimisation.ParameterSpace, as before)
+from ..runs.warnings import optimisation_warnings
 from .evaluation import run_evaluation, settings_of
 from ..model.flight import DEFAULT_OBJECTIVES, FlightMode, body_drag_to_weight
-from .names import ITERATION_HISTORY
-from .progress import ProgressLine, duration
-from .files import write_csv, write_json
+from ..runs.names import ITERATION_HISTORY
+from ..runs.progress import ProgressLine, duration
+from ..runs.files import write_csv, write_json
 
 HISTORY_COLUMNS = ("iteration", "evaluations", "wall_time_s", "best_cost", "best_violation", "best_feasible",
                    "best_lift_to_weight", "best_thrust_to_weight", "best_power_to_weight_W_per_kg",

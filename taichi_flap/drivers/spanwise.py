@@ -17,7 +17,7 @@ import numpy as np
 
 from ..engine import reference
 from ..model.parameters import split_pairs
-from .files import atomic_write_bytes
+from ..runs.files import atomic_write_bytes
 
 SNAPSHOTS = (0.0, 0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875)  # t/T of the snapshots
 
