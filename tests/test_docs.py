@@ -6,8 +6,8 @@ missing from docs/MODEL.md fails here instead of leaving a stale pointer:
   docs cite no note without its number;
 - every function named on an "Implemented in:" line of docs/MODEL.md exists (taichi_flap modules
   are imported and the name looked up; kernels/*.py are parsed with `ast`, so Taichi is not needed);
-- every equation number cited as "Eq. 3-NN" in a comment or docstring of the package appears in
-  docs/MODEL.md.
+- every equation number cited as "Eq. 3-NN" (the thesis's) or "Eq. M-n" (the momentum model's,
+  docs/MODEL.md 6b) in a comment or docstring of the package appears in docs/MODEL.md.
 """
 import ast
 import importlib
@@ -21,17 +21,20 @@ ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs"
 MODEL = DOCS / "MODEL.md"
 NOTES = DOCS / "NOTES.md"
-SKIP_DIRS = {".git", ".venv", "venv", "runs", "build", "dist", "__pycache__", ".pytest_cache", "node_modules"}
+SKIP_DIRS = {".git", ".venv", "venv", "build", "dist", "__pycache__", ".pytest_cache", "node_modules"}
+SKIP_TOP = {"runs"}  # the default output folder of runs at the repository root (taichi_flap/runs/ is code)
 CITATION = re.compile(r"\bNOTES\s+(\d+(?:\s*(?:,|and)\s*\d+)*)")
 POINTER_LINE = re.compile(r"^\s*Implemented in:(.*)$")
 POINTER_TOKEN = re.compile(r"(?P<path>[\w./]+\.py)|`(?P<name>[^`]+)`")
-EQUATION = re.compile(r"\bEqs?\.\s*(3-\d+(?:\s*(?:\.\.|/|,|and|–)\s*3-\d+)*)")
+EQ_NUMBER = r"(?:3|M)-\d+"
+EQUATION = re.compile(rf"\bEqs?\.\s*({EQ_NUMBER}(?:\s*(?:\.\.|/|,|and|–)\s*{EQ_NUMBER})*)")
 
 
 def repository_files(suffixes):
     """The repository's files with these suffixes (virtualenvs, caches, run folders and builds left out)."""
     for folder, dirs, files in os.walk(ROOT):
-        dirs[:] = sorted(d for d in dirs if d not in SKIP_DIRS and not d.endswith(".egg-info"))
+        dirs[:] = sorted(d for d in dirs if d not in SKIP_DIRS and not d.endswith(".egg-info")
+                         and not (Path(folder) == ROOT and d in SKIP_TOP))
         for name in sorted(files):
             if Path(name).suffix in suffixes:
                 yield Path(folder) / name
@@ -134,7 +137,7 @@ def test_pointer_check_can_fail():
 
 
 def code_equation_numbers() -> dict:
-    """{"3-NN": first place} for every Eq. cited in a comment or docstring of kernels/ and taichi_flap/."""
+    """{"3-NN" or "M-n": first place} for every Eq. cited in a comment or docstring of kernels/ and taichi_flap/."""
     cited = {}
     for path in repository_files({".py"}):
         rel = path.relative_to(ROOT)
@@ -144,7 +147,7 @@ def code_equation_numbers() -> dict:
             if tok.type not in (tokenize.COMMENT, tokenize.STRING):
                 continue
             for m in EQUATION.finditer(tok.string):
-                for eq in re.findall(r"3-\d+", m.group(1)):
+                for eq in re.findall(EQ_NUMBER, m.group(1)):
                     cited.setdefault(eq, f"{rel}:{tok.start[0]}")
     return cited
 
@@ -152,6 +155,7 @@ def code_equation_numbers() -> dict:
 def test_every_equation_cited_in_code_is_in_model_md():
     cited = code_equation_numbers()
     assert "3-39" in cited and "3-44" in cited  # the scan sees the kernels' comments
+    assert "M-2" in cited and "M-7" in cited  # ... and the momentum model's equations
     text = MODEL.read_text()
     missing = [f"Eq. {eq} (first cited at {where})" for eq, where in sorted(cited.items())
                if not re.search(rf"(?<![\d-]){re.escape(eq)}(?!\d)", text)]

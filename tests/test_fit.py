@@ -109,5 +109,12 @@ def test_fit_command_reads_angle_columns(tmp_path, capsys):
     assert snippet["form"] == "fourier"
     assert snippet["weaving_angle_deg"]["amplitude"][0] == pytest.approx(60, abs=1e-4)
     assert snippet["flapping_angle_deg"]["amplitude"][1] == pytest.approx(5, abs=1e-4)
+    # the phases of X_k cos(2 pi k f t + delta_k), deg: 60 cos(w t) has 0, 5 sin(2 w t) = 5 cos(2 w t - 90 deg)
+    # has -90, 40 sin(w t + 0.3) = 40 cos(w t + 0.3 - 90 deg) has 17.19 - 90; a mirrored phase (+90,
+    # +72.8) fails here; the fitted values agree to round-off (1e-4 deg for the 5-decimal snippet)
+    assert snippet["weaving_angle_deg"]["phase"][0] == pytest.approx(0.0, abs=1e-4)
+    assert snippet["flapping_angle_deg"]["phase"][1] == pytest.approx(-90.0, abs=1e-4)
+    assert snippet["pitching_angle_deg"]["phase"][0] == pytest.approx(math.degrees(0.3) - 90.0, abs=1e-4)
+    assert snippet["pitching_angle_deg"]["mean"] == pytest.approx(90.0, abs=1e-4)
     with pytest.raises(ValueError, match="unknown angle"):
         F._harmonics("wing=2")

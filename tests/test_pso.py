@@ -393,3 +393,26 @@ def test_problem_and_objective_contracts():
     result = optimise(sometimes_nan, box, seed=0, max_iterations=100, n_particles=10)
     assert result.feasible and 0.5 <= result.best_position[0] <= 0.9
     np.testing.assert_allclose(result.best_cost, 0.5, atol=1e-4)  # approached from above only
+
+
+def test_nan_violations_count_as_infinitely_infeasible():
+    """A NaN violation (an evaluation the model cannot define) ranks below every finite one: a
+    particle whose personal best is undefined takes the first defined point it reaches, even an
+    infeasible one (the rule of PSO._evaluate, NaN -> inf; without it Deb's comparisons with NaN are
+    all false and the undefined best would stay forever). Here nothing is feasible: the violation
+    is 1 + x for x >= 0 and undefined for x < 0."""
+    problem = Problem(lower=np.array([-1.0]), upper=np.array([1.0]))
+    seen_defined = np.zeros(16, dtype=bool)
+
+    def objective(X):
+        x = X[:, 0]
+        violation = np.where(x < 0.0, np.nan, 1.0 + x)
+        seen_defined[:] |= np.isfinite(violation)  # row j is particle j
+        return np.zeros(len(x)), violation
+
+    state = PSO(objective, problem, n_particles=16, max_iterations=30, seed=1).run().state
+    start = PSO(lambda X: (np.zeros(len(X)), np.ones(len(X))), problem, n_particles=16, seed=1).initialise()
+    assert np.any(start.positions[:, 0] < 0.0)  # some particles start where the model is undefined ...
+    # ... and every particle that reached a defined point holds a finite best
+    assert np.all(np.isfinite(state.best_violations[seen_defined])), state.best_violations
+    assert np.isfinite(state.global_best_violation) and state.global_best_position[0] >= 0.0

@@ -1,2 +1,4 @@
-"""A case becomes a run folder: the evaluation and optimisation drivers, the folder itself (atomic
-writes, locks, records, checkpoints), the names of its files, its warnings and the work limits."""
+"""The run folder: claimed and locked (`folder`), written atomically (`files`), its file names
+(`names`), optimisation checkpoints (`checkpoint`), the warnings and undefined figures of what a
+run produced (`warnings`, `validity`), the work limits (`workload`) and the terminal progress line
+(`progress`). The drivers that fill a folder are in taichi_flap.drivers."""

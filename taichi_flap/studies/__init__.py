@@ -1,4 +1,11 @@
-"""Model studies of thesis 3.3 and 3.4.3: `python -m taichi_flap study {sensitivity,convergence,plunge}`.
+"""Studies: runs of many conditions or seeds, and the thesis's model studies.
+
+Sets of independent optimisation tasks (one condition x one seed, each writing its own run folder):
+`sweep.py` (a case with several flight conditions), `multistart.py` (several seeds, their spread),
+run by `executors.py` (in process, local processes) or `dask_executor.py` (Dask, loaded by name);
+`executor_timing.py` times one study on each executor (`bench --study`, docs/SCALING.md).
+
+The model studies of thesis 3.3 and 3.4.3: `python -m taichi_flap study {sensitivity,convergence,plunge}`.
 
 - sensitivity (3.4.3, Table 3-9, Figures 3-13, 3-14; `sensitivity.py`): one-at-a-time change of
   each model input by -10, -5, +5, +10 % and its effect on the total force and the power; with
