@@ -198,6 +198,11 @@ class Insect:
     body: Body | None = None  # None: no body drag (the thesis's wing-only model)
 
     @property
+    def forewing(self) -> Wing:
+        """The forewing pair (or the only pair): `wing`, by the name that pairs with `hindwing`."""
+        return self.wing
+
+    @property
     def pairs(self) -> tuple:
         return (self.wing,) if self.hindwing is None else (self.wing, self.hindwing)
 
