@@ -110,6 +110,12 @@ def _run(args) -> int:
         raise CaseError(args.case, "mode", "--resume applies to optimisation cases (mode: hover or level)")
     out_dir = Path(args.resume or args.out) if (args.resume or args.out) else default_folder("runs", case.name)
     with claim(out_dir, resume=bool(args.resume), replace=args.replace):
+        if args.resume:  # the whole folder's record against the case, before any engine starts
+            from .multistart import is_multistart
+            from .run_folder import check_resume
+
+            check_resume(out_dir, case, "sweep" if case.sweep else
+                         "multistart" if is_multistart(case.optimise) else "optimisation")
         for notice in case.notices:  # once the run goes ahead
             print(f"notice: {notice}", file=sys.stderr)
         if case.mode != "evaluate":

@@ -138,7 +138,7 @@ def run_task(task: Task, engine=None, should_stop=None) -> dict:
     t0 = time.perf_counter()
     out = Path(task.out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    with run_folder.claim(out, resume=True):  # locked (or inside the claimed study folder) while it runs
+    with run_folder.claim(out, resume=True, inside_study=True):  # locked by this worker while it runs
         return _run_task_in(task, out, engine, should_stop, t0)
 
 

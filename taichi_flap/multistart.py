@@ -323,7 +323,9 @@ def run_multistart(case, out_dir, engine=None, resume=False, executor=None, figu
     from . import run_folder
 
     with run_folder.claim(out_dir, resume=resume, replace=replace):
-        if not resume:
+        if resume:  # the whole folder's record: a multi-start of this case and settings
+            run_folder.check_resume(out_dir, case, "multistart")
+        else:
             run_folder.write_record(out_dir, case, "multistart")
         return _multistart_into(case, Path(out_dir), engine, resume, executor, figures, stream)
 

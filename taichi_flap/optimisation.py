@@ -122,8 +122,13 @@ def run_record(out_dir) -> dict:
 
 
 def holds_run_of(out_dir, case: Case) -> bool:
-    """Whether out_dir was written by a run of this case and settings (the same fingerprint)."""
-    return run_record(out_dir).get("fingerprint") == _fingerprint(case)
+    """Whether out_dir was written by a run of this case and settings (the same fingerprint, in the
+    same precision; run.json with the package's marker, read strictly)."""
+    try:
+        record = run_folder.read_record(out_dir)
+    except run_folder.RunFolderError:
+        return False
+    return record["fingerprint"] == _fingerprint(case) and record["precision"] == case.engine.precision
 
 
 def flight_mode_of(case: Case) -> FlightMode:
@@ -368,9 +373,7 @@ def read_resume_point(out_dir, case: Case, search: Search):
     run.json and the fingerprint stored in its checkpoint; damaged files are reported naming them
     (taichi_flap.run_folder.RunFolderError). The rows come from the checkpoint, not iteration_history.csv."""
     out_dir = Path(out_dir)
-    if not holds_run_of(out_dir, case):
-        raise run_folder.RunFolderError(out_dir, "holds another case or settings "
-                                        f"({run_record(out_dir).get('case_file', 'no run.json')}); refusing to resume")
+    run_folder.check_resume(out_dir, case, "optimisation")  # its kind, case, settings and precision
     if not (out_dir / "checkpoint.npz").is_file():  # stopped before its first checkpoint: start again
         return None, []  # (the same seed: the same search, bit for bit)
     checkpoint = out_dir / "checkpoint.npz"

@@ -59,8 +59,9 @@ def run_sweep(case, out_dir, engine=None, resume=False, executor=None, figures=T
     row. A task that fails is listed under "failed"; the other conditions are still reported. The
     folder is claimed first (refused when used, unless resume or replace; run_folder.claim)."""
     with run_folder.claim(out_dir, resume=resume, replace=replace):
-        if not resume:
-            run_folder.write_record(out_dir, case, "sweep")
+        if resume:  # the whole folder's record: a sweep of this case (values may be added)
+            run_folder.check_resume(out_dir, case, "sweep")
+        run_folder.write_record(out_dir, case, "sweep")
         return _sweep_into(case, Path(out_dir), engine, resume, executor, figures)
 
 

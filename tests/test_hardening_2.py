@@ -1,0 +1,262 @@
+"""Hostile input, second round (issue 22; the probe report ../shared/reviews/hostile-inputs.md):
+each reproduction of H1-H7, M1-M11 as the report gives it, with what it must do now. Tiny grids;
+most refusals happen before any engine starts, so the run folders here are often made by hand
+with the package's own writer (`run_folder.write_record`)."""
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from taichi_flap import run_folder
+from taichi_flap.case import load_case
+from taichi_flap.cli import main
+from taichi_flap.run_folder import RunFolderError
+from test_hardening import case_data, refused, tiny_eval, tiny_opt, write
+
+SWEEP = "dragonfly_level_sweep.yaml"
+
+
+def tiny_sweep(tmp_path, file="sweep.yaml", values=(1.0, 2.0), **top):
+    data = case_data(SWEEP, resolution={"span_elements": 6, "time_steps": 24}, **top)
+    data["optimise"].update({"max_iterations": 2, "particles": 4, "checkpoint_every": 2,
+                             "search_resolution": {"span_elements": 6, "time_steps": 24}})
+    data["sweep"] = {"speed_m_s": list(values)}
+    return write(tmp_path, data, file)
+
+
+def user_files(folder):
+    """A folder of someone's work: a document and a data folder (the report's H1)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "thesis_chapter.docx").write_text("precious")
+    (folder / "data").mkdir(exist_ok=True)
+    (folder / "data" / "m.csv").write_text("1,2\n")
+
+
+def untouched(folder):
+    return ((folder / "thesis_chapter.docx").read_text() == "precious"
+            and (folder / "data" / "m.csv").read_text() == "1,2\n")
+
+
+# ---------------------------------------------------------------------------------------------
+# H1. --replace deletes only a run the package wrote, and only the files runs write
+@pytest.mark.parametrize("record", ["not json at all", "{}", '{"tool": "someone else", "version": 3}',
+                                    '{"package": "taichi_flap"}'])
+def test_replace_refuses_a_run_json_the_package_did_not_write(tmp_path, capsys, record):
+    proj = tmp_path / "proj"
+    user_files(proj)
+    (proj / "run.json").write_text(record)
+    refused(capsys, [tiny_eval(tmp_path), "--out", proj, "--no-figures", "--replace"], proj / "run.json")
+    assert untouched(proj) and (proj / "run.json").read_text() == record
+
+
+def test_replace_of_a_real_run_keeps_a_users_file_and_refuses(tmp_path, capsys):
+    """A genuine run folder to which a user added a file: --replace names the file and deletes
+    nothing (run.json, summary.json stay); without the file it replaces."""
+    case = load_case(tiny_eval(tmp_path))
+    out = tmp_path / "run"
+    out.mkdir()
+    run_folder.write_record(out, case, "evaluation")
+    (out / "summary.json").write_text("{}")
+    (out / "figures").mkdir()
+    (out / "figures" / "power.png").write_bytes(b"png")
+    (out / "figures" / "notes.txt").write_text("mine")
+    (out / "optimum").mkdir()
+    (out / "optimum" / "mine.docx").write_text("mine")
+    err = refused(capsys, [case.path, "--out", out, "--no-figures", "--replace"], "no taichi_flap run writes",
+                  "figures/notes.txt")
+    assert "optimum/mine.docx" in err
+    assert (out / "run.json").is_file() and (out / "summary.json").is_file() and (out / "figures" / "power.png").is_file()
+    (out / "figures" / "notes.txt").unlink()
+    (out / "optimum" / "mine.docx").unlink()
+    assert run_folder.foreign_entries(out) == []
+
+
+def test_a_users_tmp_file_is_not_a_stale_temporary(tmp_path):
+    """L5: only the names atomic_file gives (.<output>.XXXX.tmp) are removed on start."""
+    out = tmp_path / "run"
+    (out / "sub").mkdir(parents=True)
+    mine = [out / "sub" / ".mine.tmp", out / ".notes.tmp", out / ".thesis.docx.abc.tmp"]
+    ours = [out / ".summary.json.k2j3x9ab.tmp", out / ".power.png.x1.tmp"]
+    for p in mine + ours:
+        p.write_text("x")
+    removed = run_folder.remove_stale_temporaries(out)
+    assert sorted(removed) == sorted(ours) and all(p.exists() for p in mine)
+
+
+# ---------------------------------------------------------------------------------------------
+# H2 (and M5). Every --resume checks the whole folder's record against the case
+def test_a_sweep_resumed_with_another_sweep_is_refused(tmp_path, capsys):
+    a = load_case(tiny_sweep(tmp_path, "sweepA.yaml", (1.0, 2.0), name="sweepA"))
+    b = tiny_sweep(tmp_path, "sweepB.yaml", (2.0, 3.0), name="sweepB")
+    out = tmp_path / "mix"
+    out.mkdir()
+    run_folder.write_record(out, a, "sweep")
+    (out / "V_2").mkdir()
+    (out / "V_2" / "summary.json").write_text('{"case": "sweepA_V_2"}')
+    before = (out / "run.json").read_text()
+    refused(capsys, [b, "--resume", out, "--no-figures"], out / "run.json", "another case or settings", "sweepA")
+    assert (out / "run.json").read_text() == before and (out / "V_2" / "summary.json").is_file()
+    assert not (out / "V_3").exists() and not (out / "summary.json").exists()
+
+
+def test_a_sweep_with_added_values_still_resumes_its_record():
+    """The sweep's resume fingerprint leaves out the values only (the README: values may be added)."""
+    base = {"name": "s", "sweep": {"speed_m_s": [1.0, 2.0]}, "flight": {"air_density_kg_m3": 1.2}}
+
+    class C:
+        def __init__(self, raw):
+            self.raw = raw
+
+    more = {**base, "sweep": {"speed_m_s": [1.0, 2.0, 3.0]}}
+    power = {**base, "sweep": {"available_power_W_per_kg": [1.0, 2.0]}}
+    fp = run_folder.resume_fingerprint
+    assert fp(C(base)) == fp(C(more)) and fp(C(base)) != fp(C(power))
+    assert run_folder.fingerprint(C(base)) != run_folder.fingerprint(C(more))
+
+
+def test_an_optimisation_folder_resumed_as_a_sweep_is_refused(tmp_path, capsys):
+    opt = load_case(tiny_opt(tmp_path))
+    out = tmp_path / "single"
+    out.mkdir()
+    run_folder.write_record(out, opt, "optimisation")
+    refused(capsys, [tiny_sweep(tmp_path), "--resume", out, "--no-figures"], "holds an optimisation run",
+            "not a sweep run")
+    assert sorted(p.name for p in out.iterdir()) == [".lock", "run.json"]
+
+
+def test_a_sweep_folder_resumed_as_an_optimisation_is_refused(tmp_path, capsys):
+    out = tmp_path / "s"
+    out.mkdir()
+    run_folder.write_record(out, load_case(tiny_sweep(tmp_path)), "sweep")
+    refused(capsys, [tiny_opt(tmp_path), "--resume", out, "--no-figures"], "holds a sweep run",
+            "not an optimisation run")
+
+
+def test_a_multistart_resumed_with_another_multistart_is_refused(tmp_path, capsys):
+    def ms(name, seeds):
+        path = tiny_opt(tmp_path, name=name, seeds=seeds)
+        data = yaml.safe_load(path.read_text())
+        data["optimise"].pop("seed", None)
+        return write(tmp_path, data, name)
+
+    a = load_case(ms("msA.yaml", [1, 2]))
+    b = ms("msB.yaml", [2, 3])
+    out = tmp_path / "ms"
+    out.mkdir()
+    run_folder.write_record(out, a, "multistart")
+    refused(capsys, [b, "--resume", out, "--no-figures"], "another case or settings")
+    assert not (out / "seed_3").exists()
+
+
+@pytest.mark.parametrize("damage", ["{{{", None, '{"fingerprint": "x"}'])
+def test_a_sweep_with_a_corrupt_or_missing_record_is_refused(tmp_path, capsys, damage):
+    case = tiny_sweep(tmp_path)
+    out = tmp_path / "s"
+    out.mkdir()
+    if damage is not None:
+        (out / "run.json").write_text(damage)
+    refused(capsys, [case, "--resume", out, "--no-figures"], out / "run.json")
+    assert (damage is None) == (not (out / "run.json").exists())
+    assert not (out / "V_1").exists()
+
+
+def test_resume_of_an_f64_run_in_f32_is_refused(tmp_path, capsys):
+    """M5: the precision is part of the record; another precision is refused naming both."""
+    f64 = load_case(tiny_opt(tmp_path, name="a.yaml"))
+    data = yaml.safe_load(open(f64.path).read())
+    data["engine"] = {"precision": "f32"}
+    f32 = write(tmp_path, data, "b.yaml")
+    out = tmp_path / "r"
+    out.mkdir()
+    run_folder.write_record(out, f64, "optimisation")
+    refused(capsys, [f32, "--resume", out, "--no-figures"], "f64", "f32", "refusing")
+    from taichi_flap.optimisation import holds_run_of
+    assert holds_run_of(out, f64) and not holds_run_of(out, load_case(f32))
+
+
+def test_the_record_carries_the_marker(tmp_path):
+    case = load_case(tiny_eval(tmp_path))
+    run_folder.write_record(tmp_path, case, "evaluation")
+    record = json.loads((tmp_path / "run.json").read_text())
+    assert record["package"] == "taichi_flap" and record["kind"] == "evaluation"
+    assert record["precision"] == case.engine.precision and run_folder.read_record(tmp_path) == record
+    for key in ("fingerprint", "kind", "case"):  # every field is required, strictly
+        broken = {k: v for k, v in record.items() if k != key}
+        (tmp_path / "run.json").write_text(json.dumps(broken))
+        with pytest.raises(RunFolderError, match=key):
+            run_folder.read_record(tmp_path)
+
+
+# ---------------------------------------------------------------------------------------------
+# H3. Every folder a run writes is locked, nested ones too
+HOLD = ("import sys, time\nfrom taichi_flap.run_folder import claim\n"
+        "with claim(sys.argv[1], replace=True):\n    print('held', flush=True)\n    time.sleep(120)\n")
+
+
+def _holder(folder):
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    p = subprocess.Popen([sys.executable, "-c", HOLD, str(folder)], stdout=subprocess.PIPE, text=True, env=env)
+    assert p.stdout.readline().strip() == "held"
+    return p
+
+
+def test_a_folder_inside_a_running_run_is_refused(tmp_path, capsys):
+    out = tmp_path / "c4"
+    holder = _holder(out)
+    try:
+        refused(capsys, [tiny_eval(tmp_path), "--out", out / "optimum", "--no-figures"], "lies inside",
+                f"process {holder.pid}")
+        assert not (out / "optimum").exists()
+    finally:
+        holder.kill()
+        holder.wait()
+
+
+def test_a_nested_folder_taken_by_another_process_is_refused(tmp_path):
+    """The optimisation's optimum/ held by another process: the optimisation's own nested claim
+    stops at that lock instead of writing into it."""
+    out = tmp_path / "c4"
+    out.mkdir()
+    holder = _holder(out / "optimum")
+    try:
+        with run_folder.claim(out, resume=True):
+            with pytest.raises(RunFolderError, match=f"another run \\(process {holder.pid}\\)"):
+                with run_folder.claim(out / "optimum", replace=True):
+                    pass
+    finally:
+        holder.kill()
+        holder.wait()
+    with run_folder.claim(out, resume=True):  # nested claims of this process lock and unlock
+        with run_folder.claim(out / "optimum", resume=True):
+            assert (out / "optimum" / ".lock").read_text().strip() == str(os.getpid())
+
+
+# ---------------------------------------------------------------------------------------------
+# H4. The lock file is never followed through a symbolic link
+def test_a_lock_symlink_is_refused_and_its_target_untouched(tmp_path, capsys):
+    victim = tmp_path / "victim.txt"
+    victim.write_text("important data, 1 line\n")
+    l = tmp_path / "l"
+    l.mkdir()
+    (l / ".lock").symlink_to(victim)
+    (l / "x").touch()
+    refused(capsys, [tiny_eval(tmp_path), "--out", l, "--no-figures"], ".lock", "symbolic link")
+    assert victim.read_text() == "important data, 1 line\n"
+    d = tmp_path / "d"
+    d.mkdir()
+    (d / ".lock").symlink_to(tmp_path / "created_outside")
+    refused(capsys, [tiny_eval(tmp_path), "--out", d, "--no-figures"], "symbolic link")
+    assert not (tmp_path / "created_outside").exists()
+
+
+def test_a_lock_that_is_not_a_regular_file_is_refused(tmp_path, capsys):
+    f = tmp_path / "f"
+    f.mkdir()
+    os.mkfifo(f / ".lock")
+    refused(capsys, [tiny_eval(tmp_path), "--out", f, "--no-figures"], "not a regular file")
+    g = tmp_path / "g"
+    (g / ".lock").mkdir(parents=True)
+    refused(capsys, [tiny_eval(tmp_path), "--out", g, "--no-figures"], "lock file")
