@@ -260,3 +260,31 @@ def test_a_lock_that_is_not_a_regular_file_is_refused(tmp_path, capsys):
     g = tmp_path / "g"
     (g / ".lock").mkdir(parents=True)
     refused(capsys, [tiny_eval(tmp_path), "--out", g, "--no-figures"], "lock file")
+
+
+# ---------------------------------------------------------------------------------------------
+# H7. insect: takes library names only; the library is read by the strict reader
+@pytest.mark.parametrize("insect", ["../../cases/hawkmoth_hover_opt", "/tmp/evil_insect", "./fruit_fly",
+                                    {"base": ["fruit_fly"]}, {"base": {"name": "x"}}, {"base": "../insects/fruit_fly"},
+                                    ["fruit_fly"]])
+def test_insect_takes_library_names_only(tmp_path, capsys, insect):
+    (tmp_path / "evil_insect.yaml").write_text("body_mass_mg: 1648.0\nbody_mass_mg: 1.0\n")
+    data = case_data(resolution={"span_elements": 6, "time_steps": 24})
+    data.pop("compare_shapes")
+    data["insect"] = insect
+    refused(capsys, ["run", write(tmp_path, data), "--no-figures", "--out", tmp_path / "o"], "insect",
+            "library")
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_library_is_read_strictly(tmp_path, monkeypatch):
+    from taichi_flap import insects, strict_yaml
+
+    (tmp_path / "evil.yaml").write_text("name: evil\ninsect: {body_mass_mg: 1648.0, body_mass_mg: 1.0}\n")
+    monkeypatch.setattr(insects, "HERE", tmp_path)
+    insects._record.cache_clear()
+    try:
+        with pytest.raises(strict_yaml.StrictYAMLError, match="duplicate key"):
+            insects.record("evil")
+    finally:
+        insects._record.cache_clear()

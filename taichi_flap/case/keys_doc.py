@@ -186,7 +186,9 @@ def cases_markdown() -> str:
             "A library name (`insect: fruit_fly`), a library insect with overrides (`insect: {base: fruit_fly, "
             "body_mass_mg: 1.0, wing: {span_mm: 2.5}}`), or the whole section. A notice is printed (and listed "
             "under `notices` in summary.json) for every value taken from another insect: a library record's "
-            "borrowed values, and any aerodynamic coefficient left out (its default is the thesis hawk moth's).",
+            "borrowed values, and any aerodynamic coefficient left out (its default is the thesis hawk moth's). "
+            "A name (and `base:`) is one of the library's names below, never a path: an insect of your own is "
+            "written as the whole section, which the case file's strict reader reads.",
             ""]
     out += _table({**INSECT_KEYS}, MEANINGS["insect"], "insect")
     out += [f"| `base` |  |  | {', '.join(insects.available())} | {MEANINGS['insect']['base']} |",

@@ -19,7 +19,6 @@ import copy
 from functools import lru_cache
 from pathlib import Path
 
-import yaml
 
 HERE = Path(__file__).resolve().parent
 BASE_KEY = "base"
@@ -32,14 +31,19 @@ def available() -> tuple:
 
 @lru_cache(maxsize=None)
 def _record(name):
-    path = HERE / f"{name}.yaml"
-    if not path.is_file():
+    if name not in available():  # library names only: never a path (relative, absolute, '..')
         raise KeyError(name)
-    return yaml.safe_load(path.read_text())
+    from ..strict_yaml import read  # the case files' strict reader: no aliases, duplicate keys, bombs
+
+    return read(HERE / f"{name}.yaml")
 
 
 def record(name) -> dict:
-    """The library's record `name`: name, species, description, sources, borrowed, insect."""
+    """The library's record `name` (a name of `available()`, never a path): name, species,
+    description, sources, borrowed, insect."""
+    if not isinstance(name, str):
+        raise KeyError(f"must be the name of a library insect ({', '.join(available())}), got "
+                       f"{type(name).__name__} {str(name)[:80]!r}")
     try:
         return copy.deepcopy(_record(name))
     except KeyError:
@@ -47,7 +51,9 @@ def record(name) -> dict:
 
         near = difflib.get_close_matches(str(name), available(), n=1)
         hint = f" (did you mean '{near[0]}'?)" if near else ""
-        raise KeyError(f"no insect '{name}' in the library{hint}; available: {', '.join(available())}") from None
+        path = " (library names only, not paths)" if any(c in name for c in "/\\.") else ""
+        raise KeyError(f"no insect '{name[:120]}' in the library{path}{hint}; available: "
+                       f"{', '.join(available())}") from None
 
 
 def _flat(mapping, prefix=""):
