@@ -322,25 +322,74 @@ examples:
 """
 
 
-def _read_columns(path):
-    import csv
+MAX_DATA_BYTES = 20_000_000  # a measured CSV of a few cycles is kilobytes; checked before reading
+MAX_ROWS = 200_000
+MAX_GRID = 100_000  # --grid: phases per cycle (the default 200 resolves any four-harmonic motion)
 
-    with open(path, newline="") as fh:
-        rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
-    header = [h.strip() for h in rows[0]]
-    return {h: np.array([float(r[j]) for r in rows[1:]]) for j, h in enumerate(header)}
+
+def _read_columns(path):
+    """{column: samples} of a CSV, strictly: a regular file under MAX_DATA_BYTES (size checked before
+    reading), UTF-8 (a leading BOM dropped), one header of distinct names, every row as long as the
+    header, every cell a finite number; else a ValueError naming the file (and line and column)."""
+    import csv
+    import os
+    import stat
+
+    try:
+        st = os.stat(path)
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read the data ({exc.strerror or exc})") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise ValueError(f"{path}: not a regular file (a device, pipe or folder); give a CSV file")
+    if st.st_size > MAX_DATA_BYTES:
+        raise ValueError(f"{path}: {st.st_size} bytes, more than a measured CSV needs (limit {MAX_DATA_BYTES})")
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            rows = [(i, r) for i, r in enumerate(csv.reader(fh), 1) if r and not r[0].lstrip().startswith("#")]
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise ValueError(f"{path}: not a readable UTF-8 CSV file ({str(exc)[:120]})") from None
+    if len(rows) < 2:
+        raise ValueError(f"{path}: needs a header line and at least one row of samples")
+    if len(rows) - 1 > MAX_ROWS:
+        raise ValueError(f"{path}: {len(rows) - 1} rows, more than {MAX_ROWS}")
+    header = [h.strip() for h in rows[0][1]]
+    twice = sorted({h for h in header if header.count(h) > 1})
+    if twice:
+        raise ValueError(f"{path}: column {', '.join(twice)} given twice in the header")
+    data = np.empty((len(rows) - 1, len(header)))
+    for k, (line, r) in enumerate(rows[1:]):
+        if len(r) != len(header):
+            raise ValueError(f"{path}: line {line} has {len(r)} cells, the header {len(header)}")
+        for j, cell in enumerate(r):
+            try:
+                data[k, j] = float(cell)
+            except ValueError:
+                raise ValueError(f"{path}: line {line}, column {header[j]}: not a number: {cell.strip()[:40]!r}") from None
+            if not np.isfinite(data[k, j]):
+                raise ValueError(f"{path}: line {line}, column {header[j]}: {cell.strip()} is not a finite number "
+                                 "(drop the row, or fill the sample)")
+    return {h: data[:, j].copy() for j, h in enumerate(header)}
 
 
 def _harmonics(text):
     """'4' -> 4; 'weaving=2,flapping=5,pitching=4' (or stroke/deviation/rotation, phi/theta/eta)."""
+    def count(n):
+        try:
+            k = int(n)
+        except ValueError:
+            raise ValueError(f"--harmonics: {n.strip()!r} is not a whole number of harmonics") from None
+        if not 1 <= k <= 1000:
+            raise ValueError(f"--harmonics: {k} harmonics; give 1 to 1000")
+        return k
+
     if "=" not in text:
-        return int(text)
+        return count(text)
     out = {}
     for item in text.split(","):
         name, _, n = item.partition("=")
         if name.strip() not in _ANGLE_ALIASES:
             raise ValueError(f"--harmonics: unknown angle {name.strip()!r} (use {', '.join(ANGLES)})")
-        out[_ANGLE_ALIASES[name.strip()]] = int(n)
+        out[_ANGLE_ALIASES[name.strip()]] = count(n)
     missing = [a for a in ANGLES if a not in out]
     if missing:
         raise ValueError(f"--harmonics: no number for {', '.join(missing)}")
@@ -348,7 +397,12 @@ def _harmonics(text):
 
 
 def _per_wing(text, n, what):
-    vals = [float(v) for v in str(text).split(",")]
+    try:
+        vals = [float(v) for v in str(text).split(",")]
+    except ValueError:
+        raise ValueError(f"{what}: {str(text)[:40]!r} is not a number (or one per wing, comma-separated)") from None
+    if not all(np.isfinite(vals)):
+        raise ValueError(f"{what}: {text} is not finite")
     if len(vals) == 1:
         vals = vals * n
     if len(vals) != n:
@@ -379,6 +433,8 @@ def wings_from_columns(columns, station_positions=False, span_mm=None, station_f
             raise ValueError("--station-positions needs --span-mm (the wing length of each wing)")
         n = len(wings)
         spans = _per_wing(span_mm, n, "--span-mm")
+        if not all(v > 0 for v in spans):
+            raise ValueError(f"--span-mm: {span_mm}: a wing length must be > 0 mm")
         cones = _per_wing(coning_deg, n, "--coning-deg")
         scones = cones if stroke_coning_deg is None else _per_wing(stroke_coning_deg, n, "--stroke-coning-deg")
         wings = {name: angles_from_station_positions(s, d, p, station_fraction * spans[i], cones[i], scones[i],
@@ -420,6 +476,12 @@ def add_arguments(ap):
 def run(args) -> int:
     from pathlib import Path
 
+    if not (np.isfinite(args.frequency_hz) and args.frequency_hz > 0):
+        raise ValueError(f"--frequency-hz: {args.frequency_hz:g}: the wingbeat frequency must be a finite number > 0 Hz")
+    if not 3 <= args.grid <= MAX_GRID:
+        raise ValueError(f"--grid: {args.grid}: give 3 to {MAX_GRID} phases per cycle")
+    out = Path(args.out or f"{Path(args.data).stem}_kinematics.yaml")
+    _check_snippet_path(out, args.data)  # before any work: never the data itself, never another file
     columns = _read_columns(args.data)
     tcol = [c for c in TIME_COLUMNS if c in columns]
     if len(tcol) != 1:
@@ -427,6 +489,8 @@ def run(args) -> int:
     unit = args.time_unit or ("cycles" if tcol[0] == "t_over_T" else "s")
     t = columns.pop(tcol[0])
     phase = t if unit == "cycles" else t * args.frequency_hz
+    if not np.ptp(phase) > 0:
+        raise ValueError(f"{args.data}: every sample is at the same time ({t[0]:g}); a fit needs samples over the cycle")
     wings = wings_from_columns(columns, args.station_positions, args.span_mm, args.station_fraction,
                                args.coning_deg, args.stroke_coning_deg, args.pitch_offset_deg, args.pitch_sign)
     harmonics = _harmonics(args.harmonics)
@@ -438,12 +502,13 @@ def run(args) -> int:
     print("errors in degrees (RMS and max); 'fourier' under 'against' is the fitted Fourier series, "
           "'wingbeat_average' the mean of the samples at each time of the cycle")
     print(error_table(fits))
-    out = Path(args.out or f"{Path(args.data).stem}_kinematics.yaml")
     snippet = case_snippet(fits, args.frequency_hz, betas)
     if len(fits) == 1:  # one pair: the kinematics block takes the keys directly
         snippet = snippet.replace("  wing:\n", "").replace("\n    ", "\n  ").replace("#   wing:\n", "")
         snippet = snippet.replace("#     ", "#   ")
-    out.write_text(snippet)
+    from .run_folder import atomic_write_bytes
+
+    atomic_write_bytes(out, snippet.encode())
     print(f"wrote {out}")
     if args.json:
         from .results import write_json
@@ -452,6 +517,29 @@ def run(args) -> int:
                                         "errors_deg": f.errors} for f in fits})
         print(f"wrote {args.json}")
     return 0
+
+
+SNIPPET_HEAD = "kinematics:\n"  # what every snippet of case_snippet starts with
+
+
+def _check_snippet_path(out, data):
+    """The snippet's path may be a new file or a snippet fit wrote before; never the data (nor any
+    other existing file): refused with one line before the fit starts."""
+    import os
+
+    if out.exists() or out.is_symlink():
+        try:
+            same = os.path.samefile(out, data)
+        except OSError:
+            same = False
+        if same:
+            raise ValueError(f"{out}: is the data file itself; give another --out")
+        if not out.is_file() or out.is_symlink():
+            raise ValueError(f"{out}: exists and is not a regular file; give another --out")
+        with open(out, "rb") as fh:
+            head = fh.read(len(SNIPPET_HEAD))
+        if head != SNIPPET_HEAD.encode():
+            raise ValueError(f"{out}: exists and is not a snippet fit wrote; refusing to overwrite it: give another --out")
 
 
 def main(argv=None) -> int:

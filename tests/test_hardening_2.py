@@ -288,3 +288,143 @@ def test_the_library_is_read_strictly(tmp_path, monkeypatch):
             insects.record("evil")
     finally:
         insects._record.cache_clear()
+
+
+# ---------------------------------------------------------------------------------------------
+# H5, H6, M11. Degenerate motion: undefined with the real reason, never a number or a crash
+def at_rest_case(tmp_path, **kinematics):
+    path = tiny_eval(tmp_path, "rest.yaml", weaving_amplitude_deg=0.0, flapping_amplitude_deg=0.0,
+                     pitching_amplitude_deg=0.0, **kinematics)
+    data = yaml.safe_load(path.read_text())
+    data["flight"] = {"speed_m_s": 0.0}
+    return write(tmp_path, data, "rest.yaml")
+
+
+def test_the_at_rest_example_draws_its_figures_and_names_the_cause(tmp_path, capsys):
+    """H5: the README's undefined-figure example with figures on: exit 0, the figures drawn (the
+    undefined means read 'undefined'), and the warnings say 'at rest', not 'did not converge' or Mach."""
+    out = tmp_path / "r"
+    assert main([str(at_rest_case(tmp_path)), "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and (out / "figures" / "forces.png").is_file()
+    s = json.loads((out / "summary.json").read_text())
+    codes = {w["code"]: w["message"] for w in s["warnings"]}
+    assert "at rest" in codes["outside_validity"] and "Mach" not in codes["outside_validity"]
+    assert not any(c.startswith("induced_flow") for c in codes) and "did not converge" not in err
+
+
+FOURIER_NO_STROKE = {"form": "fourier", "frequency_hz": 26.3, "stroke_plane_angle_deg": 15.0,
+                     "weaving_angle_deg": {"mean": 0.0},
+                     "flapping_angle_deg": {"mean": 0.0, "amplitude": [5.0], "phase": [0.0]},
+                     "pitching_angle_deg": {"mean": 0.0, "amplitude": [32.0], "phase": [0.0]}}
+
+
+def test_a_stroke_that_sweeps_no_disc_is_undefined_not_1e30(tmp_path, engine):
+    """H6: a Fourier stroke with no motion under the momentum model's swept disc: the figures with
+    induced flow are null with the reason (the report had L/W = 3.3e30, v_i = -5.7e15 m/s); without
+    induced flow they stay finite and small (|L/W| < 0.01, the report's -0.00175)."""
+    from taichi_flap.evaluation import run_evaluation
+
+    data = case_data(resolution={"span_elements": 6, "time_steps": 24})
+    data.pop("compare_shapes")
+    data["kinematics"] = FOURIER_NO_STROKE
+    data["flight"] = {"speed_m_s": 0.0}
+    run_evaluation(load_case(write(tmp_path, data)), tmp_path / "f", engine, figures=False)
+    s = json.loads((tmp_path / "f" / "summary.json").read_text())
+    assert s["induced_flow"] == "momentum" and s["lift_to_weight"] is None and s["power_to_weight_W_per_kg"]["total"] is None
+    assert "sweeps no disc" in s["undefined"]["lift_to_weight"]
+    assert s["induced_power"]["induced_velocity_m_s_by_pair"] == [None]
+    assert abs(s["without_induced_flow"]["lift_to_weight"]) < 0.01
+    assert any("sweeps no disc" in w["message"] for w in s["warnings"]) and "Mach" not in json.dumps(s["warnings"])
+
+
+def test_an_optimisation_with_no_finite_evaluation_fails(tmp_path, capsys):
+    """M11 (and H6's optimisation): frequency_hz in [1, 1e300] makes every evaluation NaN: one line
+    naming optimise.parameters, exit 2, no checkpoint (so no non-finite best) and no summary."""
+    path = tiny_opt(tmp_path, iterations=2)
+    data = yaml.safe_load(path.read_text())
+    data["optimise"]["parameters"]["frequency_hz"] = [1.0, 1.0e+300]
+    out = tmp_path / "o"
+    refused(capsys, [write(tmp_path, data), "--out", out, "--no-figures"], "optimise.parameters",
+            "no evaluation of the search is finite")
+    assert not (out / "checkpoint.npz").exists() and not (out / "summary.json").exists()
+
+
+def test_a_checkpoint_with_nan_bests_is_refused(tmp_path):
+    """L1: NaN best costs are never written (the PSO's NaN is +inf), so they mark a damaged file."""
+    import numpy as np
+    from taichi_flap import pso
+
+    p = tmp_path / "checkpoint.npz"
+    state = pso.PSO(lambda X: (X[:, 0], np.zeros(len(X))), pso.Problem(np.zeros(2), np.ones(2)), n_particles=4,
+                    max_iterations=1, seed=1).run().state
+    pso.save_checkpoint(p, state, {"fingerprint": "f"})
+    run_folder.read_checkpoint(p, "f", 4, 2)
+    state.best_costs[1] = np.nan
+    pso.save_checkpoint(p, state, {"fingerprint": "f"})
+    with pytest.raises(RunFolderError, match="best_costs"):
+        run_folder.read_checkpoint(p, "f", 4, 2)
+
+
+# ---------------------------------------------------------------------------------------------
+# M9, M10. fit: size limits, no writing over its input, bad data and flags refused in one line
+def angles_csv(tmp_path, name="data.csv", rows=40, bad=None, bom=False):
+    import math
+
+    lines = ["t,stroke_deg,deviation_deg,rotation_deg"]
+    for i in range(rows):
+        w = 2 * math.pi * i / rows
+        lines.append(f"{i / rows / 26.3},{60 * math.cos(w)},{5 * math.sin(2 * w)},{90 + 40 * math.sin(w)}")
+    if bad is not None:
+        lines[5] = bad
+    path = tmp_path / name
+    path.write_text(("\ufeff" if bom else "") + "\n".join(lines) + "\n")
+    return path
+
+
+FIT_BAD = {
+    "/dev/zero": (lambda d: ["/dev/zero"], "not a regular file"),
+    "NaN sample": (lambda d: [angles_csv(d, bad="0.004,nan,2,3")], "not a finite number"),
+    "inf sample": (lambda d: [angles_csv(d, bad="0.004,inf,2,3")], "not a finite number"),
+    "missing cell": (lambda d: [angles_csv(d, bad="0.004,1,2")], "has 3 cells"),
+    "empty": (lambda d: [(d / "e.csv").write_text("") and d / "e.csv" or d / "e.csv"], "needs a header"),
+    "binary": (lambda d: [(d / "b.csv").write_bytes(b"\xff\xfe\x00\x81" * 50) and d / "b.csv" or d / "b.csv"],
+               "not a readable UTF-8"),
+    "column twice": (lambda d: [(d / "c.csv").write_text("t,stroke_deg,stroke_deg\n0,1,2\n") and d / "c.csv"
+                                or d / "c.csv"], "given twice"),
+    "all at t = 0": (lambda d: [(d / "z.csv").write_text("t,stroke_deg,deviation_deg,rotation_deg\n"
+                                                        + "0,1,2,3\n" * 10) and d / "z.csv" or d / "z.csv"],
+                     "same time"),
+    "f < 0": (lambda d: [angles_csv(d), "--frequency-hz", "-26.3"], "--frequency-hz"),
+    "f = 0": (lambda d: [angles_csv(d), "--frequency-hz", "0"], "> 0"),
+    "f nan": (lambda d: [angles_csv(d), "--frequency-hz", "nan"], "--frequency-hz"),
+    "harmonics many": (lambda d: [angles_csv(d), "--harmonics", "many"], "--harmonics"),
+    "grid 0": (lambda d: [angles_csv(d), "--grid", "0"], "--grid"),
+    "grid 2000000": (lambda d: [angles_csv(d), "--grid", "2000000"], "--grid"),
+    "out = data": (lambda d: [angles_csv(d), "--out", d / "data.csv"], "the data file itself"),
+    "out = another file": (lambda d: [angles_csv(d), "--out", (d / "notes.txt").write_text("mine") and d / "notes.txt"],
+                           "refusing to overwrite"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(FIT_BAD))
+def test_fit_refuses_in_one_line(tmp_path, capsys, name):
+    import time
+
+    make, fragment = FIT_BAD[name]
+    argv = [str(a) for a in make(tmp_path)]
+    if "--frequency-hz" not in argv:
+        argv += ["--frequency-hz", "26.3"]
+    data_before = {p: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()}
+    t0 = time.perf_counter()
+    refused(capsys, ["fit", *argv], fragment)
+    assert time.perf_counter() - t0 < 10
+    assert {p: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()} == data_before  # nothing written or touched
+
+
+def test_fit_reads_a_bom_and_rewrites_its_own_snippet(tmp_path, capsys):
+    data = angles_csv(tmp_path, bom=True)
+    out = tmp_path / "k.yaml"
+    for _ in range(2):  # the second run replaces the snippet the first wrote
+        assert main(["fit", str(data), "--frequency-hz", "26.3", "--harmonics", "2", "--out", str(out)]) == 0
+    assert yaml.safe_load(out.read_text())["kinematics"]["frequency_hz"] == 26.3
