@@ -33,8 +33,68 @@ from .results import atomic_write_bytes
 SCHEDULER_ENV = "TAICHI_FLAP_SCHEDULER"
 
 
+CONNECT_TIMEOUT_S = 10  # a TCP connection to the scheduler, then as long again for Dask's handshake
+
+
 def scheduler_address(case) -> str | None:
-    return case.optimise.scheduler or os.environ.get(SCHEDULER_ENV) or None
+    """The case's optimise.scheduler, else $TAICHI_FLAP_SCHEDULER (checked like the case key), else None."""
+    from .case.schema import scheduler_address_error
+
+    if case.optimise.scheduler:
+        return case.optimise.scheduler
+    address = os.environ.get(SCHEDULER_ENV) or None
+    if address is not None and (problem := scheduler_address_error(address)) is not None:
+        raise CaseError(case.path, "optimise.scheduler", f"${SCHEDULER_ENV} = {address[:120]!r} is not a Dask "
+                                                         f"scheduler address like tcp://HOST:PORT ({problem})")
+    return address
+
+
+def _probe(address):
+    """A TCP connection to the scheduler's host and port within CONNECT_TIMEOUT_S (refused, unresolvable
+    or silent hosts fail here in seconds); an OSError otherwise."""
+    import socket
+    from urllib.parse import urlsplit
+
+    parts = urlsplit(address)
+    if parts.scheme not in ("tcp", "tls"):
+        return
+    with socket.create_connection((parts.hostname, parts.port), timeout=CONNECT_TIMEOUT_S):
+        pass
+
+
+def connect_client(address, case_path=""):
+    """A Client of the scheduler at `address`, or a one-line CaseError within about 3 x CONNECT_TIMEOUT_S:
+    nothing listening, a host that does not answer, or a service that is not a Dask scheduler (one
+    that sends a banner: its bytes read as a frame length; one that never answers the handshake)."""
+    import threading
+
+    def refuse(why):
+        return CaseError(case_path, "optimise.scheduler", f"no Dask scheduler reachable at {address} (from the "
+                                                          f"case or ${SCHEDULER_ENV}): {why}")
+
+    try:
+        _probe(address)
+    except OSError as err:
+        raise refuse(err.strerror or str(err) or type(err).__name__) from None
+    box = {}
+
+    def connect():  # in a thread: Dask's timeout covers connecting, not a handshake that never ends
+        try:
+            box["client"] = Client(address, timeout=f"{CONNECT_TIMEOUT_S}s")
+        except BaseException as exc:  # MemoryError of a banner read as a frame length, OSError, TimeoutError ...
+            box["error"] = exc
+
+    thread = threading.Thread(target=connect, name="taichi_flap-dask-connect", daemon=True)
+    thread.start()
+    thread.join(2 * CONNECT_TIMEOUT_S)
+    if thread.is_alive():
+        raise refuse(f"no Dask handshake within {2 * CONNECT_TIMEOUT_S} s (another kind of service?)")
+    if "error" in box:
+        err = box["error"]
+        kind = "not a Dask scheduler (its answer is not Dask's protocol)" if isinstance(err, MemoryError) else \
+            f"{type(err).__name__}: {str(err)[:200]}"
+        raise refuse(kind)
+    return box["client"]
 
 
 class TaichiWorker(WorkerPlugin):
@@ -85,12 +145,7 @@ class DaskExecutor:
 
     def _connect(self):
         if self.address:
-            try:
-                return Client(self.address, timeout="30s"), None
-            except (OSError, TimeoutError) as err:
-                raise CaseError(self.case_path, "optimise.scheduler",
-                                f"no Dask scheduler reachable at {self.address} (from the case or "
-                                f"${SCHEDULER_ENV}): {err}") from None
+            return connect_client(self.address, self.case_path), None
         cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
                                dashboard_address=":0")
         return Client(cluster), cluster

@@ -428,3 +428,85 @@ def test_fit_reads_a_bom_and_rewrites_its_own_snippet(tmp_path, capsys):
     for _ in range(2):  # the second run replaces the snippet the first wrote
         assert main(["fit", str(data), "--frequency-hz", "26.3", "--harmonics", "2", "--out", str(out)]) == 0
     assert yaml.safe_load(out.read_text())["kinematics"]["frequency_hz"] == 26.3
+
+
+# ---------------------------------------------------------------------------------------------
+# M8. Dask scheduler addresses: validated, and a service that is not Dask refused within seconds
+@pytest.mark.parametrize("address", ["foo://bar:1", "://", "tcp://localhost", "tcp://h:99999", "tcp://h:1/x",
+                                     "garbage://", "tcp:// h:1"])
+def test_a_malformed_scheduler_address_is_refused(tmp_path, capsys, address):
+    path = tiny_opt(tmp_path, executor="dask", scheduler=address)
+    refused(capsys, [path, "--out", tmp_path / "o", "--no-figures"], "optimise.scheduler", "tcp://HOST:PORT")
+
+
+def test_a_malformed_scheduler_in_the_environment_is_refused(tmp_path, monkeypatch):
+    pytest.importorskip("distributed")
+    from taichi_flap.case import CaseError
+    from taichi_flap.dask_executor import SCHEDULER_ENV, scheduler_address
+
+    monkeypatch.setenv(SCHEDULER_ENV, "garbage")
+    with pytest.raises(CaseError, match=SCHEDULER_ENV):
+        scheduler_address(load_case(tiny_opt(tmp_path, executor="dask")))
+
+
+def _server(banner):
+    """A local TCP service that is not Dask: it sends `banner` on connecting (b'': it stays silent)."""
+    import socket
+    import threading
+
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(4)
+    conns = []
+
+    def serve():
+        while True:
+            try:
+                c, _ = srv.accept()
+            except OSError:
+                return
+            conns.append(c)
+            if banner:
+                c.sendall(banner)
+
+    threading.Thread(target=serve, daemon=True).start()
+    return srv, conns
+
+
+@pytest.mark.parametrize("banner", [b"SSH-2.0-OpenSSH_9.6\r\n" * 4, b""])
+def test_a_service_that_is_not_dask_is_refused_in_seconds(monkeypatch, banner):
+    """The report: an SSH banner read as a frame length (a 2.8 EiB allocation), an HTTP-like silent
+    server a hang. Now a one-line CaseError within 3 connect timeouts (1 s here)."""
+    pytest.importorskip("distributed")
+    import time
+    from taichi_flap import dask_executor
+    from taichi_flap.case import CaseError
+
+    monkeypatch.setattr(dask_executor, "CONNECT_TIMEOUT_S", 1)
+    srv, conns = _server(banner)
+    try:
+        t0 = time.perf_counter()
+        with pytest.raises(CaseError, match="no Dask scheduler reachable") as err:
+            dask_executor.connect_client(f"tcp://127.0.0.1:{srv.getsockname()[1]}", "case.yaml")
+        assert time.perf_counter() - t0 < 8 and len(str(err.value).splitlines()) == 1
+    finally:
+        srv.close()
+        for c in conns:
+            c.close()
+
+
+def test_a_refused_port_is_refused_at_once(monkeypatch):
+    pytest.importorskip("distributed")
+    import socket
+    import time
+    from taichi_flap import dask_executor
+    from taichi_flap.case import CaseError
+
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()  # nothing listens there now
+    t0 = time.perf_counter()
+    with pytest.raises(CaseError, match="refused"):
+        dask_executor.connect_client(f"tcp://127.0.0.1:{port}", "case.yaml")
+    assert time.perf_counter() - t0 < 5

@@ -187,9 +187,37 @@ OPTIMISE_KEYS = {
         "seeds": ("", None, "seeds"),  # a list of distinct integer seeds (validate.seed_list)
         "restarts": ("", in_range(1, 10000)),
         "agreement_tolerance": ("", in_range(0, 1, lower_open=True, upper_open=True)),
-        "scheduler": ("", lambda x: ("://" in x, "must be a Dask scheduler address like tcp://HOST:PORT")),
+        "scheduler": ("", lambda x: (scheduler_address_error(x) is None,
+                                     f"must be a Dask scheduler address like tcp://HOST:PORT ({scheduler_address_error(x)})")),
     }),
 }
+
+SCHEDULER_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")  # Dask's network schemes (not inproc://)
+
+
+def scheduler_address_error(text) -> str | None:
+    """What is wrong with a Dask scheduler address (SCHEME://HOST:PORT, a port in 1..65535), or None."""
+    from urllib.parse import urlsplit
+
+    if not isinstance(text, str) or "://" not in text:
+        return "no SCHEME:// part"
+    if any(c.isspace() for c in text) or len(text) > 300:
+        return "spaces, or longer than 300 characters"
+    try:
+        parts = urlsplit(text)
+        port = parts.port
+    except ValueError as exc:
+        return f"unreadable: {exc}"
+    if parts.scheme not in SCHEDULER_SCHEMES:
+        return f"scheme {parts.scheme!r}; use one of {', '.join(SCHEDULER_SCHEMES)}"
+    if not parts.hostname:
+        return "no host"
+    if port is None or not 1 <= port <= 65535:
+        return "no port number (HOST:PORT, 1 to 65535)"
+    if parts.path not in ("", "/") or parts.query or parts.fragment:
+        return "a path or query after HOST:PORT"
+    return None
+
 
 TOP_KEYS = ("name", "description", "mode", "insect", "flight", "kinematics", "optimise", "model", "resolution",
             "engine", "compare_shapes", "sweep")
