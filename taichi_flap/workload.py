@@ -54,10 +54,14 @@ def estimate(case) -> Workload:
     n_particles = swarm_size(case)
     swarm = n_particles * (o.max_iterations + 1) * case.n_pairs * search.span_elements * search.time_steps
     conditions = max(1, len(case.sweep))
-    total = conditions * (swarm + 2 * full)
+    seeds = len(o.seeds) if o.seeds is not None else (o.restarts or 1)  # a multi-start: each seed a whole search
+    total = conditions * seeds * (swarm + 2 * full)
     key = ("optimise.search_resolution" if o.search_resolution is not None else "resolution") if swarm >= 2 * full \
         else "resolution"
+    if seeds > 1 and seeds * swarm > 2 * full * 10:
+        key = "optimise.seeds" if o.seeds is not None else "optimise.restarts"
     detail = (f"{n_particles} particles x {o.max_iterations + 1} iterations on the {_grid(search)} grid"
+              + (f", for each of {seeds} seeds" if seeds > 1 else "")
               + (f", for each of {conditions} conditions" if conditions > 1 else ""))
     return Workload(total, key, detail)
 

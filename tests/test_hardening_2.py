@@ -510,3 +510,22 @@ def test_a_refused_port_is_refused_at_once(monkeypatch):
     with pytest.raises(CaseError, match="refused"):
         dask_executor.connect_client(f"tcp://127.0.0.1:{port}", "case.yaml")
     assert time.perf_counter() - t0 < 5
+
+
+# ---------------------------------------------------------------------------------------------
+# M4. The work confirmation counts multi-start seeds
+def test_the_workload_counts_every_seed(tmp_path, capsys):
+    """The report: restarts 10000 x 100 particles x 1000 iterations at 20 x 200 was estimated at
+    4e8 element-steps and started; it is 4e12 (within the 2 x full-grid term), refused without --allow-large."""
+    from taichi_flap import workload
+
+    path = tiny_opt(tmp_path, iterations=1000, particles=100, restarts=10000,
+                    search_resolution={"span_elements": 20, "time_steps": 200})
+    data = yaml.safe_load(path.read_text())
+    data["resolution"] = {"span_elements": 20, "time_steps": 200}
+    path = write(tmp_path, data)
+    w = workload.estimate(load_case(path))
+    assert w.element_steps == pytest.approx(10000 * (100 * 1001 * 4000 + 2 * 4000))
+    refused(capsys, [path, "--out", tmp_path / "o", "--no-figures"], "optimise.restarts", "10000 seeds",
+            "--allow-large")
+    assert not (tmp_path / "o").exists()
