@@ -146,10 +146,19 @@ def trigonometric_interpolation(phase, values, max_condition=1e8):
     m = len(phase)
     if m < 3:
         raise ValueError(f"a time series needs at least 3 samples per cycle, got {m}")
+    if values.shape != (m,):
+        raise ValueError(f"{values.size} values for {m} times: every column needs one value per time")
     if len(np.unique(np.round(phase, 12))) != m:
         raise ValueError("two samples fall on the same time of the cycle (t/T modulo 1)")
     even = m % 2 == 0
     n = (m - 1) // 2
+    step = np.mod(np.diff(phase), 1.0)
+    if np.allclose(step, 1.0 / m, rtol=0.0, atol=1e-9):  # equally spaced: the DFT, O(M log M)
+        return _equally_spaced_interpolation(phase[0], values, n, even)
+    if m > MAX_UNEVEN_SAMPLES:  # the exact solve is O(M^3): 3000 samples took two minutes
+        raise ValueError(f"{m} unequally spaced samples: exact interpolation is limited to {MAX_UNEVEN_SAMPLES} "
+                         "(equally spaced samples to any number); resample the table equally, or fit a Fourier "
+                         "series with fewer harmonics (python -m taichi_flap fit)")
     A = _design(phase, n, nyquist=even)
     cond = np.linalg.cond(A)
     if not np.isfinite(cond) or cond > max_condition:
@@ -159,6 +168,29 @@ def trigonometric_interpolation(phase, values, max_condition=1e8):
     if even:
         c = np.concatenate([c, [0.0]])  # b_{M/2} = 0
     return c
+
+
+MAX_UNEVEN_SAMPLES = 400  # unequally spaced samples solved exactly (an M x M system)
+MAX_TABLE_SAMPLES = 20_000  # rows of a time-series table (checked before the values are read)
+MAX_TABLE_BYTES = 2_000_000  # a CSV table's size, checked before it is read
+
+
+def _equally_spaced_interpolation(s0, values, n, even):
+    """The interpolant through M samples at s0 + j/M (j = 0..M-1) from the FFT: the same
+    coefficients [x0, a1, b1, ..., an, bn (, a_{M/2}, 0)] as the exact solve, in O(M log M)."""
+    m = len(values)
+    c = np.fft.rfft(values) / m * np.exp(-2j * math.pi * np.arange(m // 2 + 1) * s0)  # of e^{2 pi i k s}
+    out = [c[0].real]
+    for k in range(1, n + 1):
+        out += [2.0 * c[k].real, -2.0 * c[k].imag]
+    if even:  # harmonic M/2: only its cosine (its sine is its cosine times tan at the samples)
+        theta = 2.0 * math.pi * (m // 2) * s0
+        nyquist = np.fft.rfft(values)[-1].real / m  # the alternating part (-1)^j of the samples
+        if abs(math.cos(theta)) < 1e-8:
+            raise ValueError("the samples of an even-length table fall on the zeros of its highest cosine "
+                             "(shift the table's first time)")
+        out += [nyquist / math.cos(theta), 0.0]
+    return np.array(out)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -174,19 +206,46 @@ def read_time_series(source, time_column=None):
     `deviation_deg`, `rotation_deg`) or the symbols (`phi_deg`, `theta_deg`, `eta_deg`).
     The time kind is "s" or "cycles"."""
     if isinstance(source, dict):
-        columns = {str(k): [float(v) for v in vals] for k, vals in source.items()}
+        for k, vals in source.items():
+            if not isinstance(vals, (list, tuple)):
+                raise ValueError(f"column {k}: must be a list of numbers, got {type(vals).__name__}")
+            if len(vals) > MAX_TABLE_SAMPLES:
+                raise ValueError(f"column {k}: {len(vals)} values, more than {MAX_TABLE_SAMPLES}")
+        columns, text = {str(k): list(vals) for k, vals in source.items()}, False
     else:
-        text = Path(source).read_text() if not (isinstance(source, str) and "\n" in source) else source
+        if not (isinstance(source, str) and "\n" in source):
+            size = Path(source).stat().st_size  # before reading: no table needs megabytes
+            if not Path(source).is_file() or size > MAX_TABLE_BYTES:
+                raise ValueError(f"{source}: not a regular file of at most {MAX_TABLE_BYTES} bytes ({size} bytes)")
+            try:
+                text = Path(source).read_text(encoding="utf-8-sig")
+            except UnicodeDecodeError:
+                raise ValueError(f"{source}: not a UTF-8 text file") from None
+        else:
+            text = source
         rows = list(csv.reader(io.StringIO(text)))
         rows = [r for r in rows if r and not r[0].lstrip().startswith("#")]
+        if len(rows) < 2:
+            raise ValueError("the table needs a header line and rows of samples")
+        if len(rows) - 1 > MAX_TABLE_SAMPLES:
+            raise ValueError(f"the table has {len(rows) - 1} rows, more than {MAX_TABLE_SAMPLES}")
         header = [h.strip() for h in rows[0]]
-        columns = {h: [float(r[j]) for r in rows[1:]] for j, h in enumerate(header)}
+        twice = sorted({h for h in header if header.count(h) > 1})
+        if twice:
+            raise ValueError(f"column {', '.join(twice)} given twice in the header")
+        for i, r in enumerate(rows[1:], 1):
+            if len(r) != len(header):
+                raise ValueError(f"row {i} has {len(r)} cells, the header {len(header)}")
+        columns, text = {h: [r[j].strip() for r in rows[1:]] for j, h in enumerate(header)}, True
+    lengths = {len(v) for v in columns.values()}
+    if len(lengths) > 1:
+        raise ValueError(f"the columns have different lengths ({', '.join(f'{k}: {len(v)}' for k, v in columns.items())})")
     time_names = {"t": "s", "t_s": "s", "time_s": "s", "t_over_T": "cycles", "t/T": "cycles", "cycles": "cycles"}
     if time_column is None:
         found = [c for c in columns if c in time_names]
         if len(found) != 1:
             raise ValueError(f"a time-series table needs one time column ({', '.join(time_names)}); "
-                             f"columns: {', '.join(columns)}")
+                             f"columns: {', '.join(columns)[:120]}")
         time_column = found[0]
     kind = time_names.get(time_column, "s")
     angles = {}
@@ -195,12 +254,44 @@ def read_time_series(source, time_column=None):
         hit = [n for n in names if n in columns]
         if len(hit) != 1:
             raise ValueError(f"a time-series table needs exactly one column of the {angle} ({field}) angle "
-                             f"in degrees, one of {', '.join(names)}; columns: {', '.join(columns)}")
-        angles[angle] = np.asarray(columns[hit[0]], dtype=float)
-    t = np.asarray(columns[time_column], dtype=float)
+                             f"in degrees, one of {', '.join(names)}; columns: {', '.join(columns)[:120]}")
+        angles[angle] = hit[0]
+    used = {time_column, *(n for n in columns if any(n == m for m in _angle_names()))}
+    extra = [c for c in columns if c not in used]
+    if extra:
+        raise ValueError(f"unknown column {', '.join(extra)[:120]}: a time-series table holds the time and the "
+                         "three angles")
+
+    def numbers(name):  # only once every column is known: a cell is read as a number, never echoed whole
+        return np.array([_number(v, name, i, text) for i, v in enumerate(columns[name], 1)], dtype=float)
+
+    angles = {angle: numbers(name) for angle, name in angles.items()}
+    t = numbers(time_column)
     if np.any(np.diff(t) <= 0.0):
         raise ValueError("the time column must increase strictly")
     return t, angles, kind
+
+
+def _number(value, column, row, text=True) -> float:
+    """A table cell: a finite int or float (a CSV cell: its text), never a boolean, None or a string
+    of a number in a YAML mapping (text=False)."""
+    if isinstance(value, str) and text:
+        try:
+            x = float(value)
+        except ValueError:
+            raise ValueError(f"column {column}, row {row}: not a number") from None
+    elif isinstance(value, (int, float)) and not isinstance(value, bool):
+        x = float(value)
+    else:
+        raise ValueError(f"column {column}, row {row}: must be a number, got {type(value).__name__} {value!r}")
+    if not math.isfinite(x):
+        raise ValueError(f"column {column}, row {row}: {value} is not a finite number")
+    return x
+
+
+def _angle_names():
+    return [n for angle, field, sym in zip(ANGLES, FIELD_ANGLE_TERMS, ANGLE_SYMBOLS)
+            for n in (f"{angle}_deg", f"{angle}_angle_deg", f"{field}_deg", f"{field}_angle_deg", f"{sym}_deg")]
 
 
 def one_cycle(t, angles, kind, frequency_hz=None, tolerance_deg=1e-6):

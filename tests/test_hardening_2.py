@@ -529,3 +529,104 @@ def test_the_workload_counts_every_seed(tmp_path, capsys):
     refused(capsys, [path, "--out", tmp_path / "o", "--no-figures"], "optimise.restarts", "10000 seeds",
             "--allow-large")
     assert not (tmp_path / "o").exists()
+
+
+# ---------------------------------------------------------------------------------------------
+# M1, M3 (L4). Time-series tables: a row and size limit before reading, O(M log M) interpolation
+# of equally spaced rows, numbers only
+def series_case(tmp_path, table, name="ts.yaml"):
+    data = {"name": "ts", "insect": "hawkmoth", "kinematics": {"form": "time_series", "table": table,
+                                                              "frequency_hz": 25.0, "stroke_plane_angle_deg": 10.0}}
+    return write(tmp_path, data, name)
+
+
+def series_csv(tmp_path, rows, name="angles.csv", edit=None, header="t_over_T,stroke_deg,deviation_deg,rotation_deg"):
+    import numpy as np
+
+    s = np.arange(rows) / rows
+    lines = [header] + [f"{float(a)!r},{float(50 * np.cos(2 * np.pi * a))!r},{float(3 * np.sin(2 * np.pi * a))!r},"
+                        f"{float(90 + 40 * np.sin(2 * np.pi * a))!r}" for a in s]
+    if edit:
+        lines = edit(lines)
+    (tmp_path / name).write_text("\n".join(lines) + "\n")
+    return name
+
+
+def test_a_3000_row_table_loads_in_seconds(tmp_path):
+    """The report: 3000 rows took 117 s (an SVD and a dense solve); now the FFT, well under 10 s."""
+    import time
+
+    path = series_case(tmp_path, series_csv(tmp_path, 3000))
+    t0 = time.perf_counter()
+    case = load_case(path)
+    assert time.perf_counter() - t0 < 10 and case.layouts[0].harmonics == (1500, 1500, 1500)
+
+
+def _inline(rows=8, **replace):
+    import numpy as np
+
+    s = (np.arange(rows) / rows).tolist()
+    table = {"t_over_T": s, "stroke_deg": [float(50.0 * np.cos(2 * np.pi * a)) for a in s],
+             "deviation_deg": [0.0] * rows, "rotation_deg": [90.0] * rows}
+    for k, f in replace.items():
+        table[k] = f(table[k]) if callable(f) else f
+    return table
+
+
+def _cell(i, v):
+    return lambda col: col[:i] + [v] + col[i + 1:]
+
+
+TABLE_BAD = {
+    "NaN cell": (_inline(stroke_deg=_cell(2, float("nan"))), "not a finite number"),
+    "inf cell": (_inline(stroke_deg=_cell(2, float("inf"))), "not a finite number"),
+    "boolean cell": (_inline(stroke_deg=_cell(2, True)), "must be a number"),
+    "string cell": (_inline(stroke_deg=_cell(2, "12")), "must be a number"),
+    "null cell": (_inline(stroke_deg=_cell(2, None)), "must be a number"),
+    "scalar column": (_inline(deviation_deg=5.0), "must be a list"),
+    "extra column": ({**_inline(), "temperature": [1.0] * 8}, "unknown column temperature"),
+    "unequal columns": (_inline(deviation_deg=[0.0] * 5), "different lengths"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(TABLE_BAD))
+def test_a_bad_inline_table_is_refused_in_one_line(tmp_path, capsys, name):
+    table, fragment = TABLE_BAD[name]
+    refused(capsys, [series_case(tmp_path, table), "--out", tmp_path / "o", "--no-figures"],
+            "kinematics.table", fragment)
+
+
+CSV_BAD = {
+    "NaN row": (lambda l: l[:3] + ["0.25,nan,2,3"] + l[4:], "not a finite number"),
+    "true cell": (lambda l: l[:3] + ["0.25,true,2,3"] + l[4:], "not a number"),
+    "column twice": (lambda l: ["t_over_T,stroke_deg,stroke_deg,deviation_deg,rotation_deg"] +
+                     [r + ",1" for r in l[1:]], "given twice"),
+    "short row": (lambda l: l[:3] + ["0.25,1,2"] + l[4:], "3 cells"),
+    "header only": (lambda l: l[:1], "header line and rows"),
+    "/etc/passwd style": (lambda l: ["root:x:0:0:root:/root:/bin/bash", "daemon:x:1:1"], "time column"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(CSV_BAD))
+def test_a_bad_csv_table_is_refused_in_one_line(tmp_path, capsys, name):
+    edit, fragment = CSV_BAD[name]
+    err = refused(capsys, [series_case(tmp_path, series_csv(tmp_path, 16, edit=edit)), "--out", tmp_path / "o",
+                           "--no-figures"], "kinematics.table", fragment)
+    assert "daemon:x:1:1:" not in err
+
+
+def test_a_huge_or_unequal_table_is_refused_before_the_work(tmp_path, capsys):
+    import time
+
+    big = tmp_path / "big.csv"
+    big.write_text("t_over_T,stroke_deg,deviation_deg,rotation_deg\n" + "0,1,2,3\n" * 300_000)
+    t0 = time.perf_counter()
+    refused(capsys, [series_case(tmp_path, "big.csv"), "--out", tmp_path / "o", "--no-figures"], "bytes")
+    rows = tmp_path / "rows.csv"
+    rows.write_text("t_over_T,stroke_deg,deviation_deg,rotation_deg\n" + "0,1,2,3\n" * 20_001)
+    refused(capsys, [series_case(tmp_path, "rows.csv"), "--out", tmp_path / "o", "--no-figures"], "more than 20000")
+    uneven = series_csv(tmp_path, 500, name="uneven.csv",
+                        edit=lambda l: [l[0]] + [f"{(i + 0.3 * (i % 2)) / 500!r}," + r.split(",", 1)[1]
+                                                 for i, r in enumerate(l[1:])])
+    refused(capsys, [series_case(tmp_path, uneven), "--out", tmp_path / "o", "--no-figures"], "unequally spaced")
+    assert time.perf_counter() - t0 < 10

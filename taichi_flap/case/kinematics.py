@@ -223,7 +223,7 @@ def _time_series_slots(path, data, prefix, errors, base_dir):
         t, angles, kind = kinematic_forms.read_time_series(source)
         phase, angles, f = kinematic_forms.one_cycle(t, angles, kind, slots.get(PARAMETERS[I_FREQUENCY].key))
         coefficients = kinematic_forms.time_series_to_fourier(phase, angles)
-    except (ValueError, OSError, KeyError, IndexError) as err:
+    except (ValueError, OSError, KeyError, IndexError, TypeError) as err:
         errors.append(CaseError(path, f"{prefix}.table", str(err)))
         return None, slots
     slots[PARAMETERS[I_FREQUENCY].key] = f
