@@ -199,6 +199,9 @@ class Engine:
         iterations = np.zeros((n_p, n_pairs, n_s), dtype=np.int32)
         converged = np.zeros((n_p, n_pairs, n_s), dtype=np.int32)
         m.momentum_solve(r, c, state, wing_consts, consts, opts, mconsts, v, iterations, converged, n_pairs)
+        if options.disc_area == "swept":  # a stroke that sweeps no disc (Eq. M-1): no momentum balance, v
+            stroke = np.ptp(state[:, :, :, b.M_PHI].astype(np.float64), axis=2)  # undefined, never 1/0 (P, pairs)
+            v[~(stroke > 0.0)] = np.nan
         return dict(state=state, v=v, iterations=iterations, converged=converged)
 
     def _induced_power(self, out, red, momentum, insect, flight, options, r, n_s, histories):

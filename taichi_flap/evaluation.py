@@ -152,6 +152,8 @@ def _evaluate_into(case: Case, out_dir: Path, engine, figures, fig_dir) -> dict:
     add_pair_figures(summary, case, on)
     summary["warnings"] = evaluation_warnings(summary) + [
         warning("outside_validity", text) for text in validity_report.get("warnings", [])]
+    if validity.motionless(case, on):  # no air speed: the induction counters say nothing (the warning says why)
+        summary["warnings"] = [w for w in summary["warnings"] if not w["code"].startswith("induced_flow")]
     summary["wall_time_s"] = time.perf_counter() - t0
     write_csv(out_dir / TIME_HISTORY, history_columns(on, off, case))
     spanwise.write(out_dir / SPANWISE, spanwise.distributions(case))

@@ -242,6 +242,16 @@ class SearchRecorder:
         return self.search.search_mode.cost_and_violation(self.evaluate(X))
 
     def callback(self, info: pso.IterationInfo):
+        if not np.isfinite(info.best_violation) or (info.best_violation == 0 and not np.isfinite(info.best_cost)):
+            # the best of the swarm is undefined, so is every evaluation: nothing to rank, nothing to
+            # checkpoint (the callback runs before any checkpoint of the iteration)
+            from .case import CaseError
+
+            raise CaseError(self.case.path, "optimise.parameters",
+                            f"no evaluation of the search is finite ({info.evaluations} evaluations up to iteration "
+                            f"{info.iteration}, every one NaN or infinite): the bounds and fixed kinematics give "
+                            "nothing the model evaluates (a stroke that sweeps no disc, an absurd frequency?); "
+                            "evaluate one of its points (mode: evaluate) to see why; no optimum is written")
         key = info.best_position.tobytes()
         if key not in self.figures_of_position:  # after a resume: the best was found before it
             self.evaluate(info.best_position)

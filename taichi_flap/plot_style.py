@@ -97,7 +97,11 @@ def shade_downstrokes(ax, x, downstroke, label=True):
 
 
 def mark_mean(ax, value, colour, label):
-    """A horizontal dash-dot line at a cycle mean, labelled (with its value) for the legend."""
+    """A horizontal dash-dot line at a cycle mean, labelled (with its value) for the legend; a mean
+    the run could not define (None, NaN) draws no line (its label, 'undefined', stays in the legend)."""
+    if value is None or not np.isfinite(value):
+        ax.plot([], [], color=colour, lw=0.9, ls="-.", label=label)
+        return
     ax.axhline(value, color=colour, lw=0.9, ls="-.", zorder=2, label=label)
 
 

@@ -64,7 +64,10 @@ def _pair_value(s, pair, key):
 
 
 def _fmt(v, decimals=3):
-    """Fixed decimals (a force ratio 3, a power in W/kg 2): round-off such as 4.5e-13 reads 0.000."""
+    """Fixed decimals (a force ratio 3, a power in W/kg 2): round-off such as 4.5e-13 reads 0.000;
+    a figure the run could not define (null in summary.json, NaN) reads 'undefined'."""
+    if v is None or not np.isfinite(v):
+        return "undefined"
     return f"{v:.{decimals}f}"
 
 

@@ -711,6 +711,7 @@ def momentum_induction(kin: PairKinematics, flow: FlowState, geometry: dict, win
     v_annulus, iterations, converged = momentum.solve_annuli(
         blade_thrust, area, U, r_hat, air_sq, air_dot_t, rho, N_WING, options.tip_loss, st.tolerance,
         st.max_iterations)  # Eq. M-3
+    v_annulus = np.where(np.sum(area, axis=1, keepdims=True) > 0.0, v_annulus, np.nan)  # no disc swept: undefined
     counters = dict(iterations=iterations, not_converged=~converged, limited=np.zeros(area.shape, dtype=bool),
                     degenerate=np.zeros(area.shape, dtype=bool))
     return MomentumFlow(v=v_annulus, t_hat=t_hat, area=area, dw_y=wake_y + v_annulus[:, None, :] * t_y,

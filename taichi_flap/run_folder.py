@@ -412,6 +412,10 @@ def read_checkpoint(path, case_fingerprint, n_particles, n_dims):
     for name in ("positions", "velocities", "best_positions", "global_best_position"):
         if not np.all(np.isfinite(getattr(state, name))):
             raise _corrupt(path, "the checkpoint", f"non-finite values in {name}")
+    for name in ("best_costs", "best_violations", "global_best_cost", "global_best_violation"):
+        value = getattr(state, name)  # +inf: an undefined evaluation (the PSO's NaN); NaN: never written
+        if np.any(np.isnan(value)) or (name == "global_best_violation" and not np.isfinite(value)):
+            raise _corrupt(path, "the checkpoint", f"non-finite values in {name}")
     return state, extra
 
 

@@ -29,6 +29,34 @@ def at_rest(case) -> bool:
     return case.flight.speed == 0 and not np.any(moving)
 
 
+def motionless(case, result) -> bool:
+    """At rest (`at_rest`), or any form whose wing angles do not change over the cycle's grid, at
+    no flight speed (the engine's angle histories; a result without them is not judged)."""
+    if at_rest(case):
+        return True
+    angles = [result.get(k) for k in ("weaving_angle_by_pair", "flapping_angle_by_pair", "pitching_angle_by_pair")]
+    if case.flight.speed != 0 or any(a is None for a in angles):
+        return False
+    return all(np.ptp(np.asarray(a, dtype=float), axis=1).max() == 0.0 for a in angles)
+
+
+def no_disc(case, result) -> bool:
+    """A wing pair whose stroke sweeps no disc (its weaving angle constant over the grid) under the
+    momentum model's swept disc (Eq. M-1): its induced velocity is undefined (docs/MODEL.md 6b)."""
+    phi = result.get("weaving_angle_by_pair")
+    if phi is None or case.options.induced_flow != "momentum" or case.options.disc_area != "swept":
+        return False
+    return bool(np.any(~(np.ptp(np.asarray(phi, dtype=float), axis=1) > 0.0)))
+
+
+AT_REST = ("the wing is at rest (no stroke, deviation or rotation over the cycle and no flight speed): "
+           "with no air speed the force coefficients are 0/0")
+NO_DISC = ("the stroke sweeps no disc (the weaving angle does not change over the cycle): the momentum "
+           "balance of induced_flow: momentum (disc_area: swept) has no disc area, so the induced flow and "
+           "every figure with it are undefined; give the stroke an amplitude, or use disc_area: full or "
+           "induced_flow: thesis or off")
+
+
 def peak_mach(result) -> float:
     """The largest relative air speed at 75 % span over the cycle, over the speed of sound."""
     w = np.abs(np.asarray(result["w_rel_75"], dtype=float))
@@ -51,14 +79,20 @@ def report(case, summary: dict, result) -> dict:
     out = {}
     mach = peak_mach(result)
     warnings = []
-    if not math.isfinite(mach) or mach > INCOMPRESSIBLE_MACH_MAX:
+    still, discless = motionless(case, result), no_disc(case, result)
+    if still:
+        warnings.append(AT_REST + ": the figures that divide by it are undefined")
+    elif discless:
+        warnings.append(NO_DISC)
+    elif not math.isfinite(mach) or mach > INCOMPRESSIBLE_MACH_MAX:
         speed = f"reaches Mach {mach:.3g}" if math.isfinite(mach) else "is not finite"
         warnings.append(f"the air speed relative to the wing {speed} at 75 % span (above Mach "
                         f"{INCOMPRESSIBLE_MACH_MAX}): the model assumes incompressible flow, so its figures are "
                         "outside its validity (check frequency_hz and the amplitudes)")
-    if at_rest(case):
-        reason = ("the wing is at rest (no stroke, deviation or rotation amplitude and no flight speed): "
-                  "with no air speed the force coefficients are 0/0")
+    if still:
+        reason = AT_REST
+    elif discless:
+        reason = NO_DISC
     elif warnings:
         reason = "not finite: " + warnings[0]
     else:
