@@ -58,8 +58,13 @@ def run_record(out_dir) -> dict:
 
 
 def holds_run_of(out_dir, case: Case) -> bool:
-    """Whether out_dir was written by a run of this case and settings (the same fingerprint)."""
-    return run_record(out_dir).get("fingerprint") == _fingerprint(case)
+    """Whether out_dir was written by a run of this case and settings (the same fingerprint, in the
+    same precision; run.json with the package's marker, read strictly)."""
+    try:
+        record = run_folder.read_record(out_dir)
+    except run_folder.RunFolderError:
+        return False
+    return record["fingerprint"] == _fingerprint(case) and record["precision"] == case.engine.precision
 
 
 def flight_mode_of(case: Case) -> FlightMode:
@@ -165,6 +170,16 @@ class SearchRecorder:
         return self.search.search_mode.cost_and_violation(self.evaluate(X))
 
     def callback(self, info: pso.IterationInfo):
+        if not np.isfinite(info.best_violation) or (info.best_violation == 0 and not np.isfinite(info.best_cost)):
+            # the best of the swarm is undefined, so is every evaluation: nothing to rank, nothing to
+            # checkpoint (the callback runs before any checkpoint of the iteration)
+            from ..case import CaseError
+
+            raise CaseError(self.case.path, "optimise.parameters",
+                            f"no evaluation of the search is finite ({info.evaluations} evaluations up to iteration "
+                            f"{info.iteration}, every one NaN or infinite): the bounds and fixed kinematics give "
+                            "nothing the model evaluates (a stroke that sweeps no disc, an absurd frequency?); "
+                            "evaluate one of its points (mode: evaluate) to see why; no optimum is written")
         key = info.best_position.tobytes()
         if key not in self.figures_of_position:  # after a resume: the best was found before it
             self.evaluate(info.best_position)
@@ -296,9 +311,7 @@ def read_resume_point(out_dir, case: Case, search: Search):
     run.json and the fingerprint stored in its checkpoint; damaged files are reported naming them
     (taichi_flap.runs.folder.RunFolderError). The rows come from the checkpoint, not iteration_history.csv."""
     out_dir = Path(out_dir)
-    if not holds_run_of(out_dir, case):
-        raise run_folder.RunFolderError(out_dir, "holds another case or settings "
-                                        f"({run_record(out_dir).get('case_file', 'no run.json')}); refusing to resume")
+    run_folder.check_resume(out_dir, case, "optimisation")  # its kind, case, settings and precision
     if not (out_dir / "checkpoint.npz").is_file():  # stopped before its first checkpoint: start again
         return None, []  # (the same seed: the same search, bit for bit)
     checkpoint_path = out_dir / "checkpoint.npz"
