@@ -1,0 +1,262 @@
+"""Local constrained polish of an optimum: SLSQP on the free continuous parameters, batched
+finite differences, integer parameters enumerated, and the KKT certificate of what it found.
+
+This module knows nothing of aerodynamics and writes no files (NumPy and SciPy). It takes a *batch*
+function ``fun(X) -> (f, c)``: ``X`` of shape ``(n, d)`` in the problem's units, the objective ``f``
+of shape ``(n,)`` and the constraint values ``c`` of shape ``(n, m)``, ``c >= 0`` feasible (smooth
+values, not violations: ``c = L/W - L_min``, not ``max(0, L_min - L/W)``).
+
+Scaled coordinates: each continuous dimension is mapped to ``u = (x - lower) / (upper - lower)`` in
+[0, 1]; SLSQP works on u with the box as its bounds, on the objective divided by ``f_scale`` =
+|f(x0)| (so that its tolerances are relative). The integer dimensions (``integers = {dim: allowed
+values}``) are held at each combination of allowed values in turn (for N in {1, 2}: two polishes)
+and the best result by Deb's rule (feasible first, then the lower objective) is kept.
+
+Gradients: ONE call of ``fun`` per gradient. At u the batch holds u itself and, for each continuous
+dimension i, two members: ``u +- h e_i`` (central difference) or, where ``u_i +- h`` would leave the
+box, ``u - h e_i, u - 2h e_i`` (or ``+h, +2h``) with the one-sided second-order formula
+``(3 f0 - 4 f(-h) + f(-2h)) / 2h``. That is 2n + 1 members, objective and every constraint together
+(the Jacobian of c comes from the same members).
+
+Step size (the rule, tested in tests/test_polish.py): the objective carries the noise eps (relative
+to f_scale) of the induced-flow solve, which stops at a tolerance, so the difference quotient has an
+error ~ eps / h from the noise and ~ h^2 |f'''| / 6 from truncation. With |f'''| ~ 1 in scaled,
+relative units the sum is smallest at
+
+    h = (3 eps)^(1/3), clipped to [STEP_MIN, STEP_MAX] = [1e-6, 1e-2],
+
+which leaves a gradient error of about eps^(2/3) (1e-5 for eps = 1e-7.5, 5e-4 for eps = 1e-4.5):
+below the KKT tolerance (certificate.KKT_TOLERANCE = 1e-3) for eps up to ~1e-5. eps is measured at
+the start point by ``noise_level`` (one batch of 9 members along a fixed direction, the 4th
+differences of f and of each c: for independent noise of deviation s their mean square is 70 s^2;
+Hamming's and More & Wild's estimator, simplified). ``step=`` overrides the rule.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import itertools
+import math
+from typing import Callable, Mapping, Optional
+
+import numpy as np
+
+from .certificate import FEASIBILITY_TOLERANCE, KKT_TOLERANCE, Certificate, kkt_certificate
+
+STEP_MIN = 1e-6
+STEP_MAX = 1e-2
+NOISE_SPACING = 1e-6  # spacing (scaled coordinate) of the noise probe
+NOISE_POINTS = 9  # 4th differences of 9 points: 5 of them
+DEFAULT_MAX_ITERATIONS = 100
+
+BatchFunction = Callable[[np.ndarray], "tuple[np.ndarray, np.ndarray]"]
+
+
+def step_for_noise(eps: float) -> float:
+    """The central-difference step (scaled coordinates) for a relative noise eps: (3 eps)^(1/3),
+    clipped to [STEP_MIN, STEP_MAX] (module docstring)."""
+    if not math.isfinite(eps) or eps <= 0:
+        return STEP_MIN
+    return float(min(STEP_MAX, max(STEP_MIN, (3.0 * eps) ** (1.0 / 3.0))))
+
+
+def _fourth_difference_noise(values: np.ndarray) -> float:
+    """Noise deviation of a sequence of equally spaced values from its 4th differences."""
+    d4 = np.diff(values, n=4)
+    return float(math.sqrt(np.mean(d4 ** 2) / 70.0))
+
+
+@dataclass
+class PolishResult:
+    x: np.ndarray  # problem units (all dimensions, integers at their polished values)
+    fun: float
+    constraints: np.ndarray  # (m,)
+    feasible: bool  # min c >= -feasibility_tolerance
+    certificate: Certificate
+    iterations: int  # SLSQP iterations, all integer combinations together
+    evaluations: int  # members evaluated (rows of X), all together
+    batches: int  # calls of fun
+    step: float  # finite-difference step of the kept polish (scaled coordinates)
+    noise: float  # relative noise measured at its start
+    message: str  # SLSQP's message of the kept polish
+    integers: dict  # dimension -> value of the kept polish
+    gradient: np.ndarray  # d f / d x at x (problem units), continuous dimensions (NaN for integers)
+    tried: list = field(default_factory=list)  # [(integers, fun, feasible, certified)] of each combination
+
+
+class _Counter:
+    def __init__(self, fun):
+        self.fun, self.evaluations, self.batches = fun, 0, 0
+
+    def __call__(self, X):
+        X = np.atleast_2d(np.asarray(X, float))
+        f, c = self.fun(X.copy())
+        f = np.asarray(f, float).reshape(X.shape[0])
+        c = np.asarray(c, float).reshape(X.shape[0], -1)
+        self.evaluations += X.shape[0]
+        self.batches += 1
+        return np.where(np.isfinite(f), f, np.inf), np.where(np.isfinite(c), c, -np.inf)
+
+
+class _Scaled:
+    """fun in scaled coordinates of the continuous dimensions, integers held; caches by u."""
+
+    def __init__(self, counter, lower, upper, cont, template):
+        self.counter, self.lower, self.upper, self.cont, self.template = counter, lower, upper, cont, template
+        self.width = upper[cont] - lower[cont]
+        self.points = {}  # u bytes -> (f, c)
+        self.gradients = {}  # u bytes -> (grad f (n,), jac c (m, n)) in u
+        self.step = STEP_MIN
+
+    def to_x(self, U):
+        U = np.atleast_2d(U)
+        X = np.repeat(self.template[None, :], U.shape[0], axis=0)
+        X[:, self.cont] = self.lower[self.cont] + np.clip(U, 0.0, 1.0) * self.width
+        return X
+
+    def values(self, u):
+        key = np.asarray(u, float).tobytes()
+        if key not in self.points:
+            f, c = self.counter(self.to_x(u))
+            self.points[key] = (float(f[0]), c[0])
+        return self.points[key]
+
+    def derivatives(self, u):
+        u = np.asarray(u, float)
+        key = u.tobytes()
+        if key in self.gradients:
+            return self.gradients[key]
+        n, h = u.size, self.step
+        members = [u]
+        kinds = []
+        for i in range(n):
+            e = np.zeros(n)
+            e[i] = h
+            if u[i] - h >= 0.0 and u[i] + h <= 1.0:
+                members += [u + e, u - e]
+                kinds.append("central")
+            elif u[i] + h > 1.0:
+                members += [u - e, u - 2 * e]
+                kinds.append("backward")
+            else:
+                members += [u + e, u + 2 * e]
+                kinds.append("forward")
+        f, c = self.counter(self.to_x(np.array(members)))
+        self.points.setdefault(key, (float(f[0]), c[0]))
+        f0, c0 = f[0], c[0]
+        grad = np.empty(n)
+        jac = np.empty((c.shape[1], n))
+        for i, kind in enumerate(kinds):
+            a, b = 1 + 2 * i, 2 + 2 * i
+            if kind == "central":
+                grad[i] = (f[a] - f[b]) / (2 * h)
+                jac[:, i] = (c[a] - c[b]) / (2 * h)
+            elif kind == "backward":
+                grad[i] = (3 * f0 - 4 * f[a] + f[b]) / (2 * h)
+                jac[:, i] = (3 * c0 - 4 * c[a] + c[b]) / (2 * h)
+            else:
+                grad[i] = (-3 * f0 + 4 * f[a] - f[b]) / (2 * h)
+                jac[:, i] = (-3 * c0 + 4 * c[a] - c[b]) / (2 * h)
+        self.gradients[key] = (grad, jac)
+        return grad, jac
+
+    def noise(self, u, f_scale):
+        """Relative noise at u: the largest of the objective's (/ f_scale) and each constraint's."""
+        n = u.size
+        direction = np.where(np.arange(n) % 2 == 0, 1.0, -1.0) / math.sqrt(n)  # fixed: deterministic
+        direction = np.where(u + NOISE_POINTS * NOISE_SPACING > 1.0, -np.abs(direction), direction)
+        direction = np.where(u - NOISE_POINTS * NOISE_SPACING < 0.0, np.abs(direction), direction)
+        U = u[None, :] + NOISE_SPACING * np.arange(NOISE_POINTS)[:, None] * direction[None, :]
+        f, c = self.counter(self.to_x(U))
+        if not (np.all(np.isfinite(f)) and np.all(np.isfinite(c))):
+            return float("inf")
+        noise = _fourth_difference_noise(f / f_scale)
+        for k in range(c.shape[1]):
+            noise = max(noise, _fourth_difference_noise(c[:, k]))
+        return noise
+
+
+def _rank(feasible, fun, violation):
+    return (0, fun) if feasible else (1, violation)
+
+
+def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[int, tuple]] = None,
+           step: Optional[float] = None, max_iterations: int = DEFAULT_MAX_ITERATIONS,
+           tolerance: float = KKT_TOLERANCE, feasibility_tolerance: float = FEASIBILITY_TOLERANCE,
+           ftol: Optional[float] = None) -> PolishResult:
+    """Polish x0 (problem units) on ``fun`` within [lower, upper]: SLSQP for each combination of the
+    integer dimensions' allowed values, the best kept by Deb's rule, with its KKT certificate
+    (taichi_flap.optimise.certificate; ``tolerance`` is the certificate's). ``step``: the
+    finite-difference step in scaled coordinates (None: the noise rule of the module docstring).
+    ``ftol``: SLSQP's objective tolerance (relative; default tolerance**2, floored at 1e-12)."""
+    from scipy.optimize import minimize
+
+    lower = np.asarray(lower, float).reshape(-1)
+    upper = np.asarray(upper, float).reshape(-1)
+    x0 = np.clip(np.asarray(x0, float).reshape(-1), lower, upper)
+    integers = {int(k): tuple(v) for k, v in (integers or {}).items()}
+    cont = np.array([j for j in range(x0.size) if j not in integers], dtype=int)
+    counter = _Counter(fun)
+    ftol = max(1e-12, tolerance ** 2) if ftol is None else ftol
+    kept, tried, total_iterations = None, [], 0
+    combinations = list(itertools.product(*[integers[k] for k in sorted(integers)])) or [()]
+    for combo in combinations:
+        template = x0.copy()
+        for k, value in zip(sorted(integers), combo):
+            template[k] = value
+        scaled = _Scaled(counter, lower, upper, cont, template)
+        u0 = (x0[cont] - lower[cont]) / scaled.width
+        f0, _ = scaled.values(u0)
+        f_scale = abs(f0) if np.isfinite(f0) and f0 != 0 else 1.0
+        noise = scaled.noise(u0, f_scale)
+        scaled.step = float(step) if step is not None else step_for_noise(noise)
+
+        def objective(u):
+            return scaled.values(u)[0] / f_scale
+
+        def gradient(u):
+            return scaled.derivatives(u)[0] / f_scale
+
+        def cons(u):
+            return scaled.values(u)[1]
+
+        def cons_jac(u):
+            return scaled.derivatives(u)[1]
+
+        res = minimize(objective, u0, jac=gradient, method="SLSQP", bounds=[(0.0, 1.0)] * cont.size,
+                       constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],
+                       options={"maxiter": int(max_iterations), "ftol": ftol})
+        total_iterations += int(res.nit)
+        u = np.clip(np.asarray(res.x, float), 0.0, 1.0)
+        f, c = scaled.values(u)
+        if not (np.isfinite(f) and min(c, default=0.0) >= -feasibility_tolerance):
+            # SLSQP ended somewhere worse (infeasible): keep the start if it is better
+            fs, cs = scaled.values(u0)
+            if _rank(min(cs, default=0.0) >= -feasibility_tolerance, fs, -min(cs, default=0.0)) < \
+                    _rank(False, f, -min(c, default=0.0)):
+                u, f, c = u0, fs, cs
+        grad, jac = scaled.derivatives(u)
+        cert = kkt_certificate(u, grad, c, jac, f_scale=f_scale, tolerance=tolerance,
+                               feasibility_tolerance=feasibility_tolerance)
+        feasible = bool(min(c, default=0.0) >= -feasibility_tolerance)
+        violation = float(max(0.0, -min(c, default=0.0)))
+        tried.append((dict(zip(sorted(integers), combo)), float(f), feasible, cert.certified))
+        candidate = dict(u=u, f=float(f), c=np.asarray(c, float), feasible=feasible, cert=cert,
+                         step=scaled.step, noise=noise, message=str(res.message), scaled=scaled,
+                         combo=dict(zip(sorted(integers), combo)), grad=grad)
+        if kept is None or _rank(feasible, float(f), violation) < _rank(kept["feasible"], kept["f"],
+                                                                        float(max(0.0, -min(kept["c"], default=0.0)))):
+            kept = candidate
+    x = kept["scaled"].to_x(kept["u"])[0]
+    gradient_x = np.full(x0.size, np.nan)
+    gradient_x[cont] = kept["grad"] / kept["scaled"].width
+    cert = kept["cert"]
+    # bound multipliers back to problem units (objective units per unit of the parameter)
+    mu = np.zeros(x0.size)
+    mu[cont] = cert.bound_multipliers / kept["scaled"].width
+    cert.bound_multipliers = mu
+    cert.lower_bounds = [int(cont[j]) for j in cert.lower_bounds]
+    cert.upper_bounds = [int(cont[j]) for j in cert.upper_bounds]
+    return PolishResult(x=x, fun=kept["f"], constraints=kept["c"], feasible=kept["feasible"], certificate=cert,
+                        iterations=total_iterations, evaluations=counter.evaluations, batches=counter.batches,
+                        step=kept["step"], noise=kept["noise"], message=kept["message"], integers=kept["combo"],
+                        gradient=gradient_x, tried=tried)

@@ -1,0 +1,114 @@
+"""The local polish (taichi_flap.optimise.polish) and its KKT certificate on analytic problems."""
+import hashlib
+
+import numpy as np
+import pytest
+
+pytest.importorskip("scipy")
+
+from taichi_flap.optimise.certificate import KKT_TOLERANCE, kkt_certificate
+from taichi_flap.optimise.polish import STEP_MAX, STEP_MIN, polish, step_for_noise
+
+
+def analytic(X):
+    """min (x0-2)^2 + (x1-1)^2 + (x2+1)^2 + (n-2.4)^2, c0 = 2 - x0 - x1 >= 0 (active),
+    c1 = 10 - x0^2 - x1^2 >= 0 (inactive), x2 in [0, 5] (lower bound active), n in {1, 2, 3}."""
+    x0, x1, x2, n = X.T
+    f = (x0 - 2) ** 2 + (x1 - 1) ** 2 + (x2 + 1) ** 2 + (n - 2.4) ** 2
+    c = np.stack([2 - x0 - x1, 10 - x0 ** 2 - x1 ** 2], axis=1)
+    return f, c
+
+
+LOWER, UPPER = np.array([-3.0, -3.0, 0.0, 1.0]), np.array([3.0, 3.0, 5.0, 3.0])
+
+
+def test_polish_finds_the_known_optimum_with_its_multipliers():
+    calls = []
+
+    def fun(X):
+        calls.append(X.shape[0])
+        return analytic(X)
+
+    r = polish(fun, [-2.0, 2.5, 3.0, 1.0], LOWER, UPPER, integers={3: (1, 2, 3)})
+    assert r.integers == {3: 2} and r.x[3] == 2
+    assert np.allclose(r.x[:3], [1.5, 0.5, 0.0], atol=1e-6)
+    assert r.fun == pytest.approx(1.66, abs=1e-6)
+    cert = r.certificate
+    assert cert.certified and cert.reasons == []
+    assert cert.stationarity < 1e-6 and cert.feasibility <= 1e-6
+    assert cert.active_constraints == [0]  # c1 inactive
+    assert cert.multipliers[0] == pytest.approx(1.0, abs=1e-6) and cert.multipliers[1] == 0.0
+    assert cert.lower_bounds == [2] and cert.upper_bounds == []
+    assert cert.bound_multipliers[2] == pytest.approx(2.0, abs=1e-6)  # d f / d x2 at the bound
+    assert [t[0][3] for t in r.tried] == [1, 2, 3]  # every integer value polished
+    # one call per gradient: every batch is 1 member (a line-search point), 2n + 1 (a gradient) or
+    # the 9 of the noise probe
+    assert set(calls) <= {1, 2 * 3 + 1, 9} and 2 * 3 + 1 in calls
+
+
+def test_multiplier_is_the_cost_of_tightening_the_constraint():
+    """lambda = d f* / d b: tighten c0 to 2 - b - x0 - x1 >= 0 and compare."""
+    def shifted(b):
+        def fun(X):
+            f, c = analytic(X)
+            c[:, 0] -= b
+            return f, c
+        return fun
+
+    base = polish(shifted(0.0), [0.0, 0.0, 1.0, 2.0], LOWER, UPPER, integers={3: (1, 2, 3)})
+    b = 1e-3
+    tight = polish(shifted(b), [0.0, 0.0, 1.0, 2.0], LOWER, UPPER, integers={3: (1, 2, 3)})
+    assert (tight.fun - base.fun) / b == pytest.approx(base.certificate.multipliers[0], rel=1e-3)
+
+
+def test_an_unfinished_polish_is_not_certified_and_says_why():
+    r = polish(analytic, [-2.0, 2.5, 3.0, 2.0], LOWER, UPPER, integers={3: (2, 3)}, max_iterations=1)
+    assert not r.certificate.certified
+    assert any("stationarity" in why or "violation" in why for why in r.certificate.reasons)
+
+
+def test_certificate_of_an_infeasible_point_names_the_violation():
+    cert = kkt_certificate(np.array([0.5]), np.array([0.0]), np.array([-0.1]), np.array([[1.0]]))
+    assert not cert.certified and "violation" in cert.reasons[0]
+
+
+def _hash_noise(X, eps):
+    """Deterministic noise, uniform in [-eps, eps] (deviation eps / sqrt 3), a function of x."""
+    out = np.empty(X.shape[0])
+    for j, row in enumerate(X):
+        h = int.from_bytes(hashlib.sha256(row.tobytes()).digest()[:8], "little")
+        out[j] = eps * (2.0 * h / 2.0 ** 64 - 1.0)
+    return out
+
+
+@pytest.mark.parametrize("eps", [1e-12, 1e-9, 1e-7, 1e-6])
+def test_step_rule_keeps_the_gradient_error_below_the_kkt_tolerance(eps):
+    """Noise eps (as an induced-flow solve stopped at a tolerance leaves it) -> the measured noise
+    is within a factor 3 of it, and the step (3 eps)^(1/3) gives a gradient error (relative, per
+    box width) well below the KKT tolerance, smaller than a much smaller or a much larger step."""
+    lower, upper = np.zeros(3), np.ones(3)
+
+    def fun(X):  # a smooth objective of size ~1 with a third derivative ~1, plus noise
+        f = 1.0 + np.sin(X[:, 0]) + 0.5 * X[:, 1] ** 3 + np.exp(X[:, 2]) / 3
+        return f * (1.0 + _hash_noise(X, eps)), np.zeros((X.shape[0], 0))
+
+    from taichi_flap.optimise.polish import _Counter, _Scaled
+
+    x = np.array([0.4, 0.6, 0.5])
+    exact = np.array([np.cos(0.4), 1.5 * 0.36, np.exp(0.5) / 3])
+    s = _Scaled(_Counter(fun), lower, upper, np.arange(3), x.copy())
+    f0 = s.values(x)[0]
+    noise = s.noise(x, f0)
+    deviation = eps / np.sqrt(3)
+    assert deviation / 3 <= noise <= 3 * deviation
+    h = step_for_noise(noise)
+    assert STEP_MIN <= h <= STEP_MAX
+
+    def error(step):
+        s.step, s.gradients = step, {}
+        return np.max(np.abs(s.derivatives(x)[0] - exact)) / f0
+
+    e = error(h)
+    assert e < KKT_TOLERANCE / 10
+    if h > STEP_MIN * 100:  # the rule's step beats steps 100x away (noise- or truncation-dominated)
+        assert e <= error(h / 100) and e <= error(min(0.2, h * 100))
