@@ -20,6 +20,10 @@ Each warning is {"code": ..., "message": ...}; the codes and their thresholds:
   TRIM_TOLERANCE (0.05 of the weight); an evaluation whose L/W is off 1 by more than
   EVALUATION_TRIM_TOLERANCE (0.1), or whose T/W is off 0 by as much in hover (below -0.1 in
   forward flight: the wings pull the insect back).
+- `not_certified`: an optimisation whose optimum carries no KKT certificate (summary.json
+  `certificate`, taichi_flap.optimise.certificate): no polish was run (`optimise.polish: false`,
+  the thesis PSO), or the polish's KKT residual is above `optimise.kkt_tolerance`, or it ended
+  infeasible; the message names which.
 - `coarse_grid`: the figures come from a grid coarser than 40 x 400, the coarsest that keeps L/W
   and P/W within 0.5 % of 100 x 1000 for 90 % of random kinematics (docs/MODEL.md section 13).
 - `weaving_shape_K`: K > 0.95: the weaving reversal lasts less than ~5 % of the cycle and the
@@ -187,6 +191,10 @@ def optimisation_warnings(summary: dict, history: dict) -> list:
             out.append(warning("not_trimmed", f"T/W = {tw:.3f} exceeds the body drag "
                                               f"{c.get('body_drag_to_weight', 0.0):g} by more than "
                                               f"{TRIM_TOLERANCE:g}: the insect accelerates"))
+    cert = summary.get("certificate")
+    if cert is not None and not cert.get("certified", True):
+        out.append(warning("not_certified", f"the optimum ({cert.get('optimiser', '?')}) is not certified as a "
+                                            f"local optimum: " + "; ".join(cert.get("reasons") or ["no reason given"])))
     if "induction" in summary:
         out += induction_warnings(summary)
         out += validity_warnings(summary, summary.get("optimum_kinematics", {}))

@@ -236,6 +236,14 @@ def _run_optimisation(case, out_dir, args) -> int:
     print(f"  optimum on the full grid: L/W = {s['lift_to_weight']:.4f}, T/W = {s['thrust_to_weight']:.4f}, "
           f"P/W = {p['total']:.3f} W/kg (aero {p['aero']:.3f}, inertial {p['inertial']:.3f}); "
           f"{'feasible' if s['feasible_at_full_resolution'] else 'NOT feasible'} on the full grid")
+    cert = s.get("certificate", {})
+    if "kkt" in cert:
+        print(f"  certificate ({cert['optimiser']}, {cert['evaluations']} evaluations in all): "
+              f"{'certified' if cert['certified'] else 'NOT certified'}, KKT residual "
+              f"{cert['kkt']['stationarity']:.2g} (tolerance {cert['kkt']['tolerance']:g}), active: "
+              f"{', '.join(cert['active_constraints'] + [f'{k} at {v}' for k, v in cert['active_bounds'].items()]) or 'none'}"
+              + "".join(f"; d{k.split(' ')[0]}: {m['multiplier']:.4g} {m['unit']}" for k, m in cert['multipliers'].items()
+                        if m['active']))
     kin = s["optimum_kinematics"]
     pairs = kin if "forewing" in kin else {"kinematics": kin}
     if all(all(p.key in sub for p in PARAMETERS) for sub in pairs.values()):

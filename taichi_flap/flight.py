@@ -86,6 +86,38 @@ class FlightMode:
         violation = np.where(np.isfinite(violation), violation, np.inf)
         return cost, violation
 
+    def objective_and_constraints(self, figures: dict):
+        """Batch of engine figures -> (cost (P,), constraint values (P, m)), c >= 0 feasible: the
+        smooth constraints behind cost_and_violation's violation, for a gradient method
+        (taichi_flap.optimise.polish). Names and units: ``constraint_names``."""
+        lift_to_weight = np.asarray(figures["lift_to_weight"], float)
+        net_thrust = np.asarray(figures["thrust_to_weight"], float) - self.body_drag_to_weight
+        power_per_kg = np.asarray(figures["power_total_per_kg"], float)
+        cost, _ = self.cost_and_violation(figures)
+        tau, margin = self.thrust_to_weight_tolerance, self.trim_margin
+        power = self.available_power_W_per_kg - power_per_kg
+        if self.objective == "max_excess_force":
+            columns = [lift_to_weight - 1.0, net_thrust, power]
+        elif self.name == "level":
+            columns = [lift_to_weight - self.lift_to_weight_min, net_thrust - margin, (tau - margin) - net_thrust,
+                       power]
+        else:
+            columns = [lift_to_weight - self.lift_to_weight_min, net_thrust + (tau - margin),
+                       (tau - margin) - net_thrust, power]
+        return cost, np.stack(columns, axis=1)
+
+    def constraint_names(self) -> tuple:
+        """((name, unit), ...) of the columns of objective_and_constraints (a multiplier's unit is
+        the objective's per the constraint's)."""
+        if self.objective == "max_excess_force":
+            return (("F_v = L/W - 1 >= 0", "L/W"), ("F_h = T/W - D/W >= 0", "T/W"),
+                    ("P/W <= available power", "W/kg"))
+        if self.name == "level":
+            return (("L/W >= L_min", "L/W"), ("T/W >= D/W", "T/W"), ("T/W <= D/W + tau", "T/W"),
+                    ("P/W <= available power", "W/kg"))
+        return (("L/W >= L_min", "L/W"), ("T/W >= -tau", "T/W"), ("T/W <= tau", "T/W"),
+                ("P/W <= available power", "W/kg"))
+
     def describe(self) -> dict:
         out = {"mode": self.name, "objective": self.objective, "goal": GOALS[self.objective],
                "subject_to": [f"P/W <= {self.available_power_W_per_kg} W/kg"]}

@@ -324,9 +324,10 @@ def search_summary(case: Case, search: Search, result: pso.Result, session_time:
     }
 
 
-def optimum_case(case: Case, search: Search, result: pso.Result) -> Case:
-    """The case evaluating the optimum (on the case's full resolution)."""
-    best_si = search.space.to_si(result.best_position)[0]
+def optimum_case(case: Case, search: Search, result: pso.Result, position=None) -> Case:
+    """The case evaluating the optimum (on the case's full resolution): the swarm's best, or
+    `position` (the polished optimum, free parameters in case units)."""
+    best_si = search.space.to_si(result.best_position if position is None else position)[0]
     return replace(case, parameters=best_si, mode="evaluate", optimise=None, compare_shapes=())
 
 
@@ -353,6 +354,94 @@ def optimum_figures(case: Case, mode: FlightMode, optimum_summary: dict) -> dict
     out["feasible_at_full_resolution"] = bool(full_violation[0] == 0)
     out["violation_at_full_resolution"] = float(full_violation[0])
     return out
+
+
+# ---------------------------------------------------------------------------------------------
+# The polish after the swarm (taichi_flap.optimise.polish) and the certificate of the optimum
+
+OBJECTIVE_UNITS = {"min_power": ("P/W", "W/kg", +1), "max_efficiency": ("eta", "", -1),
+                   "max_excess_force": ("F_a", "g", -1)}  # as the user reads it; sense +1: minimised
+
+
+def polish_function(case: Case, search: Search, engine, resolution, mode: FlightMode):
+    """The batch function of the polish: free parameters (case units) -> (cost, constraint values)
+    of `mode` on `resolution`, the whole batch in one engine call."""
+    def fun(X):
+        figures = engine.evaluate(search.space.to_si(X), case.insect, case.flight, case.options, resolution,
+                                  layouts=case.layouts or None)
+        return mode.objective_and_constraints(figures)
+    return fun
+
+
+def run_polish(case: Case, search: Search, result: pso.Result, engine, stream=None):
+    """The polish phase: the `polish_starts` best distinct personal bests of the swarm polished on the
+    search grid (integers enumerated), the best of them again on the case's grid (integers held).
+    Deterministic given the swarm's final state (so a resume re-runs it to the same numbers)."""
+    from .optimise.polish import distinct_starts, polish_phase
+
+    settings = case.optimise
+    problem = search.space.problem
+    state = result.state
+    picks = distinct_starts(state.best_positions, state.best_costs, state.best_violations, problem.lower,
+                            problem.upper, settings.polish_starts, integers=tuple(problem.integers))
+    starts = [result.best_position] + [state.best_positions[i] for i in picks
+                                       if not np.array_equal(state.best_positions[i], result.best_position)]
+    starts = starts[:settings.polish_starts]
+    out = stream or sys.stderr
+    full_fun = None
+    if search.resolution != case.resolution:
+        full_fun = polish_function(case, search, engine, case.resolution, search.mode)
+    t0 = time.perf_counter()
+    phase = polish_phase(polish_function(case, search, engine, search.resolution, search.search_mode), starts,
+                         problem.lower, problem.upper, integers=problem.integers, full_fun=full_fun,
+                         report=lambda line: print(line, file=out, flush=True),
+                         max_iterations=settings.polish_max_iterations, tolerance=settings.kkt_tolerance)
+    return phase, time.perf_counter() - t0
+
+
+def certificate_summary(case: Case, search: Search, result: pso.Result, phase=None, polish_time=0.0) -> dict:
+    """summary.json `certificate` (docs/OUTPUTS.md): how the optimum was found and whether it is a
+    certified KKT point of the case's constrained problem."""
+    settings = case.optimise
+    if phase is None:
+        return {"optimiser": "pso_thesis", "certified": False, "evaluations": result.evaluations,
+                "global_evaluations": result.evaluations, "polish_evaluations": 0,
+                "reasons": ["no local polish (optimise.polish: false): the swarm's best is not checked for "
+                            "the KKT conditions"]}
+    final = phase.final
+    cert = final.certificate
+    name, unit, sense = OBJECTIVE_UNITS[search.mode.objective]
+    on_full = phase.full is not None and final is phase.full
+    grid = case.resolution if on_full or phase.full is None else search.resolution
+    names = (search.mode if on_full or phase.full is None else search.search_mode).constraint_names()
+    multipliers = {}
+    for (label, c_unit), lam, value in zip(names, cert.multipliers, final.constraints):
+        multipliers[label] = {"multiplier": float(sense * lam), "unit": f"{unit or '1'} per {c_unit}",
+                              "value": float(value), "active": bool(names.index((label, c_unit))
+                                                                    in cert.active_constraints)}
+    free = search.space.free
+    reasons = list(cert.reasons)
+    if phase.full is not None and not phase.full.feasible:
+        reasons.append("the polish on the full grid ended infeasible; the certificate is the search grid's")
+    return {
+        "optimiser": "pso+slsqp", "certified": bool(cert.certified and not reasons), "reasons": reasons,
+        "evaluations": int(result.evaluations + phase.evaluations), "global_evaluations": int(result.evaluations),
+        "polish_evaluations": int(phase.evaluations), "polish_full_grid_evaluations": int(phase.full_evaluations),
+        "polish_iterations": int(phase.iterations), "polish_starts": len(phase.starts),
+        "polish_start_objectives": [float(r.fun) for r in phase.starts],
+        "polish_wall_time_s": float(polish_time),
+        "grid": {"span_elements": grid.span_elements, "time_steps": grid.time_steps},
+        "objective": float(sense * final.fun),
+        "kkt": {"stationarity": cert.stationarity, "complementarity": cert.complementarity,
+                "feasibility": cert.feasibility, "tolerance": cert.tolerance,
+                "feasibility_tolerance": cert.feasibility_tolerance},
+        "finite_difference_step": final.step, "noise": final.noise,
+        "active_constraints": [names[i][0] for i in cert.active_constraints],
+        "active_bounds": {**{free[j]: "lower" for j in cert.lower_bounds},
+                          **{free[j]: "upper" for j in cert.upper_bounds}},
+        "multipliers": multipliers,
+        "gradient": {free[j]: float(final.gradient[j]) for j in range(len(free)) if np.isfinite(final.gradient[j])},
+    }
 
 
 # ---------------------------------------------------------------------------------------------
@@ -426,7 +515,19 @@ def _optimise_into(case: Case, out_dir: Path, engine, resume, stream, figures) -
         summary["note"] = "interrupted: resume with --resume"
         write_json(out_dir / "summary.json", summary)
         return summary
-    optimum_summary = run_evaluation(optimum_case(case, search, result), out_dir / "optimum", engine,
+    phase, polish_time, position = None, 0.0, None
+    if case.optimise.polish:
+        try:
+            phase, polish_time = run_polish(case, search, result, engine, stream)
+        except KeyboardInterrupt:  # the swarm's final state is checkpointed: a resume re-runs the polish
+            summary["stop_reason"] = "interrupted"
+            summary["note"] = "interrupted during the polish: resume with --resume"
+            write_json(out_dir / "summary.json", summary)
+            return summary
+        position = phase.final.x
+        summary["optimum_kinematics"] = kinematics_to_case_units(search.space.to_si(position)[0], case.pair_layouts)
+    summary["certificate"] = certificate_summary(case, search, result, phase, polish_time)
+    optimum_summary = run_evaluation(optimum_case(case, search, result, position), out_dir / "optimum", engine,
                                      figures=figures, fig_dir=out_dir / "figures" if figures else None,
                                      replace=True)
     summary.update(optimum_figures(case, search.mode, optimum_summary))

@@ -98,6 +98,11 @@ MEANINGS = {
                                "(relative) of the best's",
         "scheduler": "executor dask: address of a running scheduler (else $TAICHI_FLAP_SCHEDULER, "
                      "else a LocalCluster)",
+        "polish": "after the swarm, a local SLSQP polish on the search grid, then on the full grid, with its KKT "
+                  "certificate (summary.json `certificate`); false: the thesis PSO as printed",
+        "polish_starts": "the best distinct personal bests of the swarm polished on the search grid; the best kept",
+        "polish_max_iterations": "SLSQP iterations per polish (per start and integer value)",
+        "kkt_tolerance": "certified when the KKT residuals (relative objective change per box width) are below this",
     },
 }
 

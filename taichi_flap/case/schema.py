@@ -188,6 +188,10 @@ OPTIMISE_KEYS = {
         "restarts": ("", in_range(1, 10000)),
         "agreement_tolerance": ("", in_range(0, 1, lower_open=True, upper_open=True)),
         "scheduler": ("", lambda x: ("://" in x, "must be a Dask scheduler address like tcp://HOST:PORT")),
+        "polish": ("", None),
+        "polish_starts": ("", in_range(1, 1000)),
+        "polish_max_iterations": ("", in_range(0, 100000)),
+        "kkt_tolerance": ("", positive),
     }),
 }
 

@@ -10,6 +10,7 @@ import numpy as np
 
 from .. import flight, model, pso
 from ..options import ARCHES, PRECISIONS  # engine.arch, engine.precision (declared once there)
+from ..optimise.certificate import KKT_TOLERANCE
 
 EXECUTORS = ("in_process", "processes", "dask")  # how a study runs its tasks (taichi_flap.executors)
 
@@ -48,6 +49,11 @@ class OptimiseSettings:
     restarts: int | None = None  # seeds seed, seed + 1, ..., seed + restarts - 1
     agreement_tolerance: float = 0.01  # seeds agree: objective within this (relative) of the best's
     scheduler: str | None = None  # executor dask: tcp://HOST:PORT of a running scheduler
+    # the local polish after the swarm (taichi_flap.optimise.polish; off: the thesis PSO as printed)
+    polish: bool = True
+    polish_starts: int = 4  # distinct personal bests polished on the search grid, the best kept
+    polish_max_iterations: int = 100  # SLSQP iterations per polish (and per integer value)
+    kkt_tolerance: float = KKT_TOLERANCE  # the certificate's tolerance (taichi_flap.optimise.certificate)
 
 
 @dataclass(frozen=True)

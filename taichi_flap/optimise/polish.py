@@ -228,23 +228,21 @@ def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[i
         total_iterations += int(res.nit)
         u = np.clip(np.asarray(res.x, float), 0.0, 1.0)
         f, c = scaled.values(u)
-        if not (np.isfinite(f) and min(c, default=0.0) >= -feasibility_tolerance):
-            # SLSQP ended somewhere worse (infeasible): keep the start if it is better
-            fs, cs = scaled.values(u0)
-            if _rank(min(cs, default=0.0) >= -feasibility_tolerance, fs, -min(cs, default=0.0)) < \
-                    _rank(False, f, -min(c, default=0.0)):
-                u, f, c = u0, fs, cs
+        fs, cs = scaled.values(u0)
+        if _rank(bool(np.min(cs, initial=0.0) >= -feasibility_tolerance), fs, -np.min(cs, initial=0.0)) < \
+                _rank(bool(np.min(c, initial=0.0) >= -feasibility_tolerance), f, -np.min(c, initial=0.0)):
+            u, f, c = u0, fs, cs  # SLSQP ended somewhere worse by Deb's rule: keep the start
         grad, jac = scaled.derivatives(u)
         cert = kkt_certificate(u, grad, c, jac, f_scale=f_scale, tolerance=tolerance,
                                feasibility_tolerance=feasibility_tolerance)
-        feasible = bool(min(c, default=0.0) >= -feasibility_tolerance)
-        violation = float(max(0.0, -min(c, default=0.0)))
+        feasible = bool(np.min(c, initial=0.0) >= -feasibility_tolerance)
+        violation = float(max(0.0, -np.min(c, initial=0.0)))
         tried.append((dict(zip(sorted(integers), combo)), float(f), feasible, cert.certified))
         candidate = dict(u=u, f=float(f), c=np.asarray(c, float), feasible=feasible, cert=cert,
                          step=scaled.step, noise=noise, message=str(res.message), scaled=scaled,
                          combo=dict(zip(sorted(integers), combo)), grad=grad)
         if kept is None or _rank(feasible, float(f), violation) < _rank(kept["feasible"], kept["f"],
-                                                                        float(max(0.0, -min(kept["c"], default=0.0)))):
+                                                                        float(max(0.0, -np.min(kept["c"], initial=0.0)))):
             kept = candidate
     x = kept["scaled"].to_x(kept["u"])[0]
     gradient_x = np.full(x0.size, np.nan)
@@ -260,3 +258,76 @@ def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[i
                         iterations=total_iterations, evaluations=counter.evaluations, batches=counter.batches,
                         step=kept["step"], noise=kept["noise"], message=kept["message"], integers=kept["combo"],
                         gradient=gradient_x, tried=tried)
+
+
+# ----------------------------------------------------------------------------------------------
+# The polish phase after a global search: several distinct starts on the search grid, the best one
+# again on the full grid
+def distinct_starts(positions, costs, violations, lower, upper, count, separation=0.1, integers=()) -> list:
+    """Indices of up to ``count`` of the given points (e.g. a swarm's personal bests), best first by
+    Deb's rule (feasible by cost, then infeasible by violation), each at least ``separation`` (scaled
+    coordinates, largest component over the continuous dimensions) from every one chosen before it."""
+    positions = np.atleast_2d(np.asarray(positions, float))
+    costs = np.asarray(costs, float)
+    violations = np.asarray(violations, float)
+    lower = np.asarray(lower, float)
+    width = np.asarray(upper, float) - lower
+    cont = np.array([j for j in range(positions.shape[1]) if j not in set(integers)], dtype=int)
+    infeasible = (violations != 0).astype(int)
+    order = np.lexsort((np.arange(costs.size), np.where(infeasible == 1, violations, costs), infeasible))
+    chosen = []
+    for i in order:
+        if not np.isfinite(costs[i]) and infeasible[i] == 0:
+            continue
+        u = (positions[i, cont] - lower[cont]) / width[cont]
+        if all(np.max(np.abs(u - (positions[j, cont] - lower[cont]) / width[cont])) > separation for j in chosen):
+            chosen.append(int(i))
+        if len(chosen) >= count:
+            break
+    return chosen
+
+
+@dataclass
+class PhaseResult:
+    starts: list  # PolishResult of each start on the search grid
+    best_start: int  # index into starts of the one kept
+    full: Optional[PolishResult]  # the kept one polished again on the full grid (None: one grid only)
+    final: PolishResult  # full if it is feasible there, else the search-grid polish
+    evaluations: int  # all members, both grids
+    full_evaluations: int  # of them on the full grid
+    iterations: int  # SLSQP iterations, all polishes
+
+
+def rank_of(r: PolishResult) -> tuple:
+    """Deb's rule as a sort key of a polish result."""
+    return _rank(r.feasible, r.fun, float(max(0.0, -np.min(r.constraints, initial=0.0))))
+
+
+def polish_phase(search_fun: BatchFunction, starts, lower, upper, *, integers=None,
+                 full_fun: Optional[BatchFunction] = None, report: Optional[Callable[[str], None]] = None,
+                 **options) -> PhaseResult:
+    """Polish each start on ``search_fun`` (integers enumerated), keep the best by Deb's rule, polish
+    it again on ``full_fun`` (the full grid) with its integers held; ``options`` go to ``polish``."""
+    integers = dict(integers or {})
+    results = []
+    for k, x0 in enumerate(starts):
+        r = polish(search_fun, x0, lower, upper, integers=integers, **options)
+        results.append(r)
+        if report:
+            report(f"polish {k + 1}/{len(starts)} (search grid): objective {r.fun:.6g}, "
+                   f"{'feasible' if r.feasible else 'INFEASIBLE'}, KKT {r.certificate.stationarity:.2g}, "
+                   f"{r.evaluations} evaluations, {r.integers}")
+    best = min(range(len(results)), key=lambda k: rank_of(results[k]))
+    chosen = results[best]
+    full = None
+    if full_fun is not None:
+        held = {k: (int(round(chosen.x[k])),) for k in integers}
+        full = polish(full_fun, chosen.x, lower, upper, integers=held, **options)
+        if report:
+            report(f"polish (full grid): objective {full.fun:.6g}, {'feasible' if full.feasible else 'INFEASIBLE'}, "
+                   f"KKT {full.certificate.stationarity:.2g}, {full.evaluations} evaluations")
+    final = full if full is not None and full.feasible else chosen
+    evaluations = sum(r.evaluations for r in results) + (full.evaluations if full else 0)
+    iterations = sum(r.iterations for r in results) + (full.iterations if full else 0)
+    return PhaseResult(starts=results, best_start=best, full=full, final=final, evaluations=evaluations,
+                       full_evaluations=full.evaluations if full else 0, iterations=iterations)
