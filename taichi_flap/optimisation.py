@@ -411,9 +411,8 @@ def certificate_summary(case: Case, search: Search, result: pso.Result, phase=No
     final = phase.final
     cert = final.certificate
     name, unit, sense = OBJECTIVE_UNITS[search.mode.objective]
-    on_full = phase.full is not None and final is phase.full
-    grid = case.resolution if on_full or phase.full is None else search.resolution
-    names = (search.mode if on_full or phase.full is None else search.search_mode).constraint_names()
+    grid = case.resolution  # the final polish is the full grid's (or the search grid is the full grid)
+    names = search.mode.constraint_names()
     multipliers = {}
     for (label, c_unit), lam, value in zip(names, cert.multipliers, final.constraints):
         multipliers[label] = {"multiplier": float(sense * lam), "unit": f"{unit or '1'} per {c_unit}",
@@ -421,8 +420,6 @@ def certificate_summary(case: Case, search: Search, result: pso.Result, phase=No
                                                                     in cert.active_constraints)}
     free = search.space.free
     reasons = list(cert.reasons)
-    if phase.full is not None and not phase.full.feasible:
-        reasons.append("the polish on the full grid ended infeasible; the certificate is the search grid's")
     return {
         "optimiser": "pso+slsqp", "certified": bool(cert.certified and not reasons), "reasons": reasons,
         "evaluations": int(result.evaluations + phase.evaluations), "global_evaluations": int(result.evaluations),

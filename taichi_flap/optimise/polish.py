@@ -47,6 +47,8 @@ STEP_MAX = 1e-2
 NOISE_SPACING = 1e-6  # spacing (scaled coordinate) of the noise probe
 NOISE_POINTS = 9  # 4th differences of 9 points: 5 of them
 DEFAULT_MAX_ITERATIONS = 100
+TARGET_MARGIN = 0.1  # SLSQP aims at c >= 0.1 x feasibility_tolerance: c >= 0 exactly at its end (Deb's rule
+# elsewhere counts any c < 0 as infeasible), a shift of the optimum far below the tolerances
 
 BatchFunction = Callable[[np.ndarray], "tuple[np.ndarray, np.ndarray]"]
 
@@ -104,6 +106,7 @@ class _Scaled:
         self.counter, self.lower, self.upper, self.cont, self.template = counter, lower, upper, cont, template
         self.width = upper[cont] - lower[cont]
         self.points = {}  # u bytes -> (f, c)
+        self.where = {}  # u bytes -> u
         self.gradients = {}  # u bytes -> (grad f (n,), jac c (m, n)) in u
         self.step = STEP_MIN
 
@@ -118,7 +121,18 @@ class _Scaled:
         if key not in self.points:
             f, c = self.counter(self.to_x(u))
             self.points[key] = (float(f[0]), c[0])
+            self.where[key] = np.array(u, float)
         return self.points[key]
+
+    def incumbent(self):
+        """The best point evaluated so far (line-search points and gradient centres) by Deb's rule,
+        strictly feasible (c >= 0) first: (u, f, c)."""
+        def rank(key):
+            f, c = self.points[key]
+            violation = float(max(0.0, -np.min(c, initial=0.0)))
+            return _rank(violation == 0.0 and np.isfinite(f), f, violation)
+        key = min(self.points, key=rank)
+        return self.where[key], self.points[key][0], self.points[key][1]
 
     def derivatives(self, u):
         u = np.asarray(u, float)
@@ -141,7 +155,8 @@ class _Scaled:
                 members += [u + e, u + 2 * e]
                 kinds.append("forward")
         f, c = self.counter(self.to_x(np.array(members)))
-        self.points.setdefault(key, (float(f[0]), c[0]))
+        if key not in self.points:
+            self.points[key], self.where[key] = (float(f[0]), c[0]), u.copy()
         f0, c0 = f[0], c[0]
         grad = np.empty(n)
         jac = np.empty((c.shape[1], n))
@@ -216,8 +231,8 @@ def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[i
         def gradient(u):
             return scaled.derivatives(u)[0] / f_scale
 
-        def cons(u):
-            return scaled.values(u)[1]
+        def cons(u):  # aimed a tenth of the feasibility tolerance inside, so that the end is strictly feasible
+            return scaled.values(u)[1] - TARGET_MARGIN * feasibility_tolerance
 
         def cons_jac(u):
             return scaled.derivatives(u)[1]
@@ -228,10 +243,10 @@ def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[i
         total_iterations += int(res.nit)
         u = np.clip(np.asarray(res.x, float), 0.0, 1.0)
         f, c = scaled.values(u)
-        fs, cs = scaled.values(u0)
-        if _rank(bool(np.min(cs, initial=0.0) >= -feasibility_tolerance), fs, -np.min(cs, initial=0.0)) < \
-                _rank(bool(np.min(c, initial=0.0) >= -feasibility_tolerance), f, -np.min(c, initial=0.0)):
-            u, f, c = u0, fs, cs  # SLSQP ended somewhere worse by Deb's rule: keep the start
+        if np.min(c, initial=0.0) < 0.0 or not np.isfinite(f):
+            # SLSQP ended (slightly) infeasible, e.g. at its iteration limit: the best point it has
+            # evaluated by Deb's rule, strictly feasible first (the start among them), is kept
+            u, f, c = scaled.incumbent()
         grad, jac = scaled.derivatives(u)
         cert = kkt_certificate(u, grad, c, jac, f_scale=f_scale, tolerance=tolerance,
                                feasibility_tolerance=feasibility_tolerance)
@@ -292,7 +307,7 @@ class PhaseResult:
     starts: list  # PolishResult of each start on the search grid
     best_start: int  # index into starts of the one kept
     full: Optional[PolishResult]  # the kept one polished again on the full grid (None: one grid only)
-    final: PolishResult  # full if it is feasible there, else the search-grid polish
+    final: PolishResult  # full (never worse than chosen.x on the full grid by Deb's rule), else chosen
     evaluations: int  # all members, both grids
     full_evaluations: int  # of them on the full grid
     iterations: int  # SLSQP iterations, all polishes
@@ -325,8 +340,9 @@ def polish_phase(search_fun: BatchFunction, starts, lower, upper, *, integers=No
         full = polish(full_fun, chosen.x, lower, upper, integers=held, **options)
         if report:
             report(f"polish (full grid): objective {full.fun:.6g}, {'feasible' if full.feasible else 'INFEASIBLE'}, "
-                   f"KKT {full.certificate.stationarity:.2g}, {full.evaluations} evaluations")
-    final = full if full is not None and full.feasible else chosen
+                   f"KKT {full.certificate.stationarity:.2g}, {full.evaluations} evaluations, "
+                   f"least constraint slack {np.min(full.constraints, initial=np.inf):.3g}, SLSQP: {full.message}")
+    final = full if full is not None else chosen  # full starts at chosen.x and keeps it unless better (Deb)
     evaluations = sum(r.evaluations for r in results) + (full.evaluations if full else 0)
     iterations = sum(r.iterations for r in results) + (full.iterations if full else 0)
     return PhaseResult(starts=results, best_start=best, full=full, final=final, evaluations=evaluations,

@@ -1,0 +1,84 @@
+"""The polish after the swarm on a small engine case: summary.json's certificate, the warning of an
+uncertified run, and a resume after an interruption inside the polish."""
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("scipy")
+
+from taichi_flap.case import load_case
+from taichi_flap.optimisation import run_optimisation
+from conftest import CASES
+
+
+def small(tmp_path, name="hawkmoth_hover_opt.yaml", **optimise):
+    data = yaml.safe_load((CASES / name).read_text())
+    data["optimise"].update(max_iterations=6, particles=16, checkpoint_every=2, polish_starts=2,
+                            polish_max_iterations=40, search_resolution={"span_elements": 8, "time_steps": 48})
+    data["optimise"].update(optimise)
+    data["resolution"] = {"span_elements": 12, "time_steps": 80}
+    data.pop("model", None)  # the package's induced-flow model (momentum), as the done-when measures
+    path = tmp_path / f"{len(list(tmp_path.iterdir()))}_{name}"
+    path.write_text(yaml.safe_dump(data))
+    return load_case(path)
+
+
+def full_grid_cost(s):
+    return s["power_to_weight_W_per_kg"]["total"]
+
+
+@pytest.fixture(scope="module")
+def thesis_and_polished(tmp_path_factory, engine):
+    tmp = tmp_path_factory.mktemp("cert")
+    thesis = run_optimisation(small(tmp, polish=False), tmp / "thesis", engine, figures=False)
+    polished = run_optimisation(small(tmp), tmp / "polished", engine, figures=False)
+    return thesis, polished
+
+
+def test_the_polished_optimum_is_feasible_and_not_worse_than_the_swarms(thesis_and_polished):
+    thesis, polished = thesis_and_polished
+    cert = polished["certificate"]
+    assert cert["optimiser"] == "pso+slsqp" and cert["polish_starts"] >= 1
+    assert cert["evaluations"] == polished["evaluations"] + cert["polish_evaluations"]
+    assert cert["grid"] == {"span_elements": 12, "time_steps": 80}
+    assert polished["feasible_at_full_resolution"]
+    if thesis["feasible_at_full_resolution"]:
+        assert full_grid_cost(polished) <= full_grid_cost(thesis) * (1 + 1e-9)
+    assert cert["objective"] == pytest.approx(full_grid_cost(polished), rel=1e-9)
+    assert set(cert["kkt"]) == {"stationarity", "complementarity", "feasibility", "tolerance",
+                                "feasibility_tolerance"}
+    lift = cert["multipliers"]["L/W >= L_min"]
+    assert lift["unit"] == "W/kg per L/W" and lift["multiplier"] >= 0
+    assert cert["certified"] == (cert["reasons"] == [])
+    codes = [w["code"] for w in polished["warnings"]]
+    assert ("not_certified" in codes) == (not cert["certified"])
+
+
+def test_the_thesis_pso_is_flagged_as_not_certified(thesis_and_polished):
+    thesis, _ = thesis_and_polished
+    assert thesis["certificate"]["optimiser"] == "pso_thesis" and not thesis["certificate"]["certified"]
+    [w] = [w for w in thesis["warnings"] if w["code"] == "not_certified"]
+    assert "polish" in w["message"]
+
+
+def test_interrupted_in_the_polish_resumes_to_the_same_optimum(tmp_path, engine, monkeypatch, thesis_and_polished):
+    _, polished = thesis_and_polished
+    case = small(tmp_path)
+    calls = {"n": 0}
+    real = engine.evaluate
+
+    def interrupting(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 7 + 1 + 20:  # 7 swarm batches (the initial one + 6 iterations), then the polish
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(engine, "evaluate", interrupting)
+    c = run_optimisation(case, tmp_path / "c", engine, figures=False)
+    assert c["stop_reason"] == "interrupted" and "polish" in c["note"]
+    monkeypatch.setattr(engine, "evaluate", real)
+    d = run_optimisation(case, tmp_path / "c", engine, resume=True, figures=False)
+    assert d["optimum_kinematics"] == polished["optimum_kinematics"]
+    assert d["certificate"]["kkt"] == polished["certificate"]["kkt"]
+    assert d["certificate"]["polish_evaluations"] == polished["certificate"]["polish_evaluations"]
+    assert full_grid_cost(d) == full_grid_cost(polished)
