@@ -62,9 +62,19 @@ def test_multiplier_is_the_cost_of_tightening_the_constraint():
 
 
 def test_an_unfinished_polish_is_not_certified_and_says_why():
-    r = polish(analytic, [-2.0, 2.5, 3.0, 2.0], LOWER, UPPER, integers={3: (2, 3)}, max_iterations=1)
+    r = polish(analytic, [0.0, 0.0, 3.0, 2.0], LOWER, UPPER, integers={3: (2, 3)}, max_iterations=0)
+    assert np.array_equal(r.x[:3], [0.0, 0.0, 3.0])  # no iteration: the (feasible) start
     assert not r.certificate.certified
-    assert any("stationarity" in why or "violation" in why for why in r.certificate.reasons)
+    assert any("stationarity" in why for why in r.certificate.reasons)
+
+
+def test_an_infeasible_end_is_restored_or_the_best_point_kept():
+    """From an infeasible start with one SLSQP iteration per attempt the polish ends strictly
+    feasible (restarts from the end, else its best evaluated point), never worse than a feasible start."""
+    r = polish(analytic, [2.5, 2.5, 3.0, 2.0], LOWER, UPPER, integers={3: (2,)}, max_iterations=1)
+    assert r.feasible and np.min(r.constraints) >= 0.0
+    s = polish(analytic, [0.0, 0.0, 3.0, 2.0], LOWER, UPPER, integers={3: (2,)}, max_iterations=1)
+    assert s.feasible and s.fun <= analytic(np.array([[0.0, 0.0, 3.0, 2.0]]))[0][0]
 
 
 def test_certificate_of_an_infeasible_point_names_the_violation():

@@ -47,6 +47,7 @@ STEP_MAX = 1e-2
 NOISE_SPACING = 1e-6  # spacing (scaled coordinate) of the noise probe
 NOISE_POINTS = 9  # 4th differences of 9 points: 5 of them
 DEFAULT_MAX_ITERATIONS = 100
+RESTARTS = 2  # SLSQP restarted from its end where that is infeasible, at most this often
 TARGET_MARGIN = 0.1  # SLSQP aims at c >= 0.1 x feasibility_tolerance: c >= 0 exactly at its end (Deb's rule
 # elsewhere counts any c < 0 as infeasible), a shift of the optimum far below the tolerances
 
@@ -237,12 +238,17 @@ def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[i
         def cons_jac(u):
             return scaled.derivatives(u)[1]
 
-        res = minimize(objective, u0, jac=gradient, method="SLSQP", bounds=[(0.0, 1.0)] * cont.size,
-                       constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],
-                       options={"maxiter": int(max_iterations), "ftol": ftol})
-        total_iterations += int(res.nit)
-        u = np.clip(np.asarray(res.x, float), 0.0, 1.0)
-        f, c = scaled.values(u)
+        start = u0
+        for attempt in range(1 + RESTARTS):  # a restart from an infeasible end (iteration limit) restores it
+            res = minimize(objective, start, jac=gradient, method="SLSQP", bounds=[(0.0, 1.0)] * cont.size,
+                           constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],
+                           options={"maxiter": int(max_iterations), "ftol": ftol})
+            total_iterations += int(res.nit)
+            u = np.clip(np.asarray(res.x, float), 0.0, 1.0)
+            f, c = scaled.values(u)
+            if (np.min(c, initial=0.0) >= 0.0 and np.isfinite(f)) or int(res.nit) == 0:
+                break
+            start = u
         if np.min(c, initial=0.0) < 0.0 or not np.isfinite(f):
             # SLSQP ended (slightly) infeasible, e.g. at its iteration limit: the best point it has
             # evaluated by Deb's rule, strictly feasible first (the start among them), is kept
