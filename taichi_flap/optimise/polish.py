@@ -47,6 +47,8 @@ STEP_MAX = 1e-2
 NOISE_SPACING = 1e-6  # spacing (scaled coordinate) of the noise probe
 NOISE_POINTS = 9  # 4th differences of 9 points: 5 of them
 DEFAULT_MAX_ITERATIONS = 100
+FULL_GRID_MARGIN = 10.0  # the last polish aims 10 x the feasibility tolerance inside: strictly feasible
+# there for Deb's rule (a cost of lambda x 1e-5: 4e-4 W/kg for the hawk moth's lift)
 RESTARTS = 2  # SLSQP restarted from its end where that is infeasible, at most this often
 TARGET_MARGIN = 0.1  # SLSQP aims at c >= 0.1 x feasibility_tolerance: c >= 0 exactly at its end (Deb's rule
 # elsewhere counts any c < 0 as infeasible), a shift of the optimum far below the tolerances
@@ -125,13 +127,13 @@ class _Scaled:
             self.where[key] = np.array(u, float)
         return self.points[key]
 
-    def incumbent(self):
+    def incumbent(self, feasibility_tolerance=0.0):
         """The best point evaluated so far (line-search points and gradient centres) by Deb's rule,
         strictly feasible (c >= 0) first: (u, f, c)."""
         def rank(key):
             f, c = self.points[key]
             violation = float(max(0.0, -np.min(c, initial=0.0)))
-            return _rank(violation == 0.0 and np.isfinite(f), f, violation)
+            return _rank(violation <= feasibility_tolerance and np.isfinite(f), f, violation)
         key = min(self.points, key=rank)
         return self.where[key], self.points[key][0], self.points[key][1]
 
@@ -198,12 +200,13 @@ def _rank(feasible, fun, violation):
 def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[int, tuple]] = None,
            step: Optional[float] = None, max_iterations: int = DEFAULT_MAX_ITERATIONS,
            tolerance: float = KKT_TOLERANCE, feasibility_tolerance: float = FEASIBILITY_TOLERANCE,
-           ftol: Optional[float] = None) -> PolishResult:
+           ftol: Optional[float] = None, margin: Optional[float] = None) -> PolishResult:
     """Polish x0 (problem units) on ``fun`` within [lower, upper]: SLSQP for each combination of the
     integer dimensions' allowed values, the best kept by Deb's rule, with its KKT certificate
     (taichi_flap.optimise.certificate; ``tolerance`` is the certificate's). ``step``: the
     finite-difference step in scaled coordinates (None: the noise rule of the module docstring).
-    ``ftol``: SLSQP's objective tolerance (relative; default tolerance**2, floored at 1e-12)."""
+    ``ftol``: SLSQP's objective tolerance (relative; default tolerance**2, floored at 1e-12).
+    ``margin``: SLSQP aims at c >= margin (default TARGET_MARGIN x feasibility_tolerance)."""
     from scipy.optimize import minimize
 
     lower = np.asarray(lower, float).reshape(-1)
@@ -213,6 +216,7 @@ def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[i
     cont = np.array([j for j in range(x0.size) if j not in integers], dtype=int)
     counter = _Counter(fun)
     ftol = max(1e-12, tolerance ** 2) if ftol is None else ftol
+    margin = TARGET_MARGIN * feasibility_tolerance if margin is None else float(margin)
     kept, tried, total_iterations = None, [], 0
     combinations = list(itertools.product(*[integers[k] for k in sorted(integers)])) or [()]
     for combo in combinations:
@@ -233,7 +237,7 @@ def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[i
             return scaled.derivatives(u)[0] / f_scale
 
         def cons(u):  # aimed a tenth of the feasibility tolerance inside, so that the end is strictly feasible
-            return scaled.values(u)[1] - TARGET_MARGIN * feasibility_tolerance
+            return scaled.values(u)[1] - margin
 
         def cons_jac(u):
             return scaled.derivatives(u)[1]
@@ -246,13 +250,13 @@ def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[i
             total_iterations += int(res.nit)
             u = np.clip(np.asarray(res.x, float), 0.0, 1.0)
             f, c = scaled.values(u)
-            if (np.min(c, initial=0.0) >= 0.0 and np.isfinite(f)) or int(res.nit) == 0:
+            if (np.min(c, initial=0.0) >= -feasibility_tolerance and np.isfinite(f)) or int(res.nit) == 0:
                 break
             start = u
-        if np.min(c, initial=0.0) < 0.0 or not np.isfinite(f):
+        if np.min(c, initial=0.0) < -feasibility_tolerance or not np.isfinite(f):
             # SLSQP ended (slightly) infeasible, e.g. at its iteration limit: the best point it has
             # evaluated by Deb's rule, strictly feasible first (the start among them), is kept
-            u, f, c = scaled.incumbent()
+            u, f, c = scaled.incumbent(feasibility_tolerance)
         grad, jac = scaled.derivatives(u)
         cert = kkt_certificate(u, grad, c, jac, f_scale=f_scale, tolerance=tolerance,
                                feasibility_tolerance=feasibility_tolerance)
@@ -343,7 +347,8 @@ def polish_phase(search_fun: BatchFunction, starts, lower, upper, *, integers=No
     full = None
     if full_fun is not None:
         held = {k: (int(round(chosen.x[k])),) for k in integers}
-        full = polish(full_fun, chosen.x, lower, upper, integers=held, **options)
+        tol = options.get("feasibility_tolerance", FEASIBILITY_TOLERANCE)
+        full = polish(full_fun, chosen.x, lower, upper, integers=held, margin=FULL_GRID_MARGIN * tol, **options)
         if report:
             report(f"polish (full grid): objective {full.fun:.6g}, {'feasible' if full.feasible else 'INFEASIBLE'}, "
                    f"KKT {full.certificate.stationarity:.2g}, {full.evaluations} evaluations, "
