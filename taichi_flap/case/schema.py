@@ -190,6 +190,10 @@ OPTIMISE_KEYS = {
         "agreement_tolerance": ("", in_range(0, 1, lower_open=True, upper_open=True)),
         "scheduler": ("", lambda x: (scheduler_address_error(x) is None,
                                      f"must be a Dask scheduler address like tcp://HOST:PORT ({scheduler_address_error(x)})")),
+        "polish": ("", None),
+        "polish_starts": ("", in_range(1, 1000)),
+        "polish_max_iterations": ("", in_range(0, 100000)),
+        "kkt_tolerance": ("", positive),
     }),
 }
 

@@ -1,0 +1,360 @@
+"""Local constrained polish of an optimum: SLSQP on the free continuous parameters, batched
+finite differences, integer parameters enumerated, and the KKT certificate of what it found.
+
+This module knows nothing of aerodynamics and writes no files (NumPy and SciPy). It takes a *batch*
+function ``fun(X) -> (f, c)``: ``X`` of shape ``(n, d)`` in the problem's units, the objective ``f``
+of shape ``(n,)`` and the constraint values ``c`` of shape ``(n, m)``, ``c >= 0`` feasible (smooth
+values, not violations: ``c = L/W - L_min``, not ``max(0, L_min - L/W)``).
+
+Scaled coordinates: each continuous dimension is mapped to ``u = (x - lower) / (upper - lower)`` in
+[0, 1]; SLSQP works on u with the box as its bounds, on the objective divided by ``f_scale`` =
+|f(x0)| (so that its tolerances are relative). The integer dimensions (``integers = {dim: allowed
+values}``) are held at each combination of allowed values in turn (for N in {1, 2}: two polishes)
+and the best result by Deb's rule (feasible first, then the lower objective) is kept.
+
+Gradients: ONE call of ``fun`` per gradient. At u the batch holds u itself and, for each continuous
+dimension i, two members: ``u +- h e_i`` (central difference) or, where ``u_i +- h`` would leave the
+box, ``u - h e_i, u - 2h e_i`` (or ``+h, +2h``) with the one-sided second-order formula
+``(3 f0 - 4 f(-h) + f(-2h)) / 2h``. That is 2n + 1 members, objective and every constraint together
+(the Jacobian of c comes from the same members).
+
+Step size (the rule, tested in tests/test_polish.py): the objective carries the noise eps (relative
+to f_scale) of the induced-flow solve, which stops at a tolerance, so the difference quotient has an
+error ~ eps / h from the noise and ~ h^2 |f'''| / 6 from truncation. With |f'''| ~ 1 in scaled,
+relative units the sum is smallest at
+
+    h = (3 eps)^(1/3), clipped to [STEP_MIN, STEP_MAX] = [1e-6, 1e-2],
+
+which leaves a gradient error of about eps^(2/3) (1e-5 for eps = 1e-7.5, 5e-4 for eps = 1e-4.5):
+below the KKT tolerance (certificate.KKT_TOLERANCE = 1e-3) for eps up to ~1e-5. eps is measured at
+the start point by ``noise_level`` (one batch of 9 members along a fixed direction, the 4th
+differences of f and of each c: for independent noise of deviation s their mean square is 70 s^2;
+Hamming's and More & Wild's estimator, simplified). ``step=`` overrides the rule.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import itertools
+import math
+from typing import Callable, Mapping, Optional
+
+import numpy as np
+
+from .certificate import FEASIBILITY_TOLERANCE, KKT_TOLERANCE, Certificate, kkt_certificate
+
+STEP_MIN = 1e-6
+STEP_MAX = 1e-2
+NOISE_SPACING = 1e-6  # spacing (scaled coordinate) of the noise probe
+NOISE_POINTS = 9  # 4th differences of 9 points: 5 of them
+DEFAULT_MAX_ITERATIONS = 100
+FULL_GRID_MARGIN = 10.0  # the last polish aims 10 x the feasibility tolerance inside: strictly feasible
+# there for Deb's rule (a cost of lambda x 1e-5: 4e-4 W/kg for the hawk moth's lift)
+RESTARTS = 2  # SLSQP restarted from its end where that is infeasible, at most this often
+TARGET_MARGIN = 0.1  # SLSQP aims at c >= 0.1 x feasibility_tolerance: c >= 0 exactly at its end (Deb's rule
+# elsewhere counts any c < 0 as infeasible), a shift of the optimum far below the tolerances
+
+BatchFunction = Callable[[np.ndarray], "tuple[np.ndarray, np.ndarray]"]
+
+
+def step_for_noise(eps: float) -> float:
+    """The central-difference step (scaled coordinates) for a relative noise eps: (3 eps)^(1/3),
+    clipped to [STEP_MIN, STEP_MAX] (module docstring)."""
+    if not math.isfinite(eps) or eps <= 0:
+        return STEP_MIN
+    return float(min(STEP_MAX, max(STEP_MIN, (3.0 * eps) ** (1.0 / 3.0))))
+
+
+def _fourth_difference_noise(values: np.ndarray) -> float:
+    """Noise deviation of a sequence of equally spaced values from its 4th differences."""
+    d4 = np.diff(values, n=4)
+    return float(math.sqrt(np.mean(d4 ** 2) / 70.0))
+
+
+@dataclass
+class PolishResult:
+    x: np.ndarray  # problem units (all dimensions, integers at their polished values)
+    fun: float
+    constraints: np.ndarray  # (m,)
+    feasible: bool  # min c >= -feasibility_tolerance
+    certificate: Certificate
+    iterations: int  # SLSQP iterations, all integer combinations together
+    evaluations: int  # members evaluated (rows of X), all together
+    batches: int  # calls of fun
+    step: float  # finite-difference step of the kept polish (scaled coordinates)
+    noise: float  # relative noise measured at its start
+    message: str  # SLSQP's message of the kept polish
+    integers: dict  # dimension -> value of the kept polish
+    gradient: np.ndarray  # d f / d x at x (problem units), continuous dimensions (NaN for integers)
+    tried: list = field(default_factory=list)  # [(integers, fun, feasible, certified)] of each combination
+
+
+class _Counter:
+    def __init__(self, fun):
+        self.fun, self.evaluations, self.batches = fun, 0, 0
+
+    def __call__(self, X):
+        X = np.atleast_2d(np.asarray(X, float))
+        f, c = self.fun(X.copy())
+        f = np.asarray(f, float).reshape(X.shape[0])
+        c = np.asarray(c, float).reshape(X.shape[0], -1)
+        self.evaluations += X.shape[0]
+        self.batches += 1
+        return np.where(np.isfinite(f), f, np.inf), np.where(np.isfinite(c), c, -np.inf)
+
+
+class _Scaled:
+    """fun in scaled coordinates of the continuous dimensions, integers held; caches by u."""
+
+    def __init__(self, counter, lower, upper, cont, template):
+        self.counter, self.lower, self.upper, self.cont, self.template = counter, lower, upper, cont, template
+        self.width = upper[cont] - lower[cont]
+        self.points = {}  # u bytes -> (f, c)
+        self.where = {}  # u bytes -> u
+        self.gradients = {}  # u bytes -> (grad f (n,), jac c (m, n)) in u
+        self.step = STEP_MIN
+
+    def to_x(self, U):
+        U = np.atleast_2d(U)
+        X = np.repeat(self.template[None, :], U.shape[0], axis=0)
+        X[:, self.cont] = self.lower[self.cont] + np.clip(U, 0.0, 1.0) * self.width
+        return X
+
+    def values(self, u):
+        key = np.asarray(u, float).tobytes()
+        if key not in self.points:
+            f, c = self.counter(self.to_x(u))
+            self.points[key] = (float(f[0]), c[0])
+            self.where[key] = np.array(u, float)
+        return self.points[key]
+
+    def incumbent(self, feasibility_tolerance=0.0):
+        """The best point evaluated so far (line-search points and gradient centres) by Deb's rule,
+        strictly feasible (c >= 0) first: (u, f, c)."""
+        def rank(key):
+            f, c = self.points[key]
+            violation = float(max(0.0, -np.min(c, initial=0.0)))
+            return _rank(violation <= feasibility_tolerance and np.isfinite(f), f, violation)
+        key = min(self.points, key=rank)
+        return self.where[key], self.points[key][0], self.points[key][1]
+
+    def derivatives(self, u):
+        u = np.asarray(u, float)
+        key = u.tobytes()
+        if key in self.gradients:
+            return self.gradients[key]
+        n, h = u.size, self.step
+        members = [u]
+        kinds = []
+        for i in range(n):
+            e = np.zeros(n)
+            e[i] = h
+            if u[i] - h >= 0.0 and u[i] + h <= 1.0:
+                members += [u + e, u - e]
+                kinds.append("central")
+            elif u[i] + h > 1.0:
+                members += [u - e, u - 2 * e]
+                kinds.append("backward")
+            else:
+                members += [u + e, u + 2 * e]
+                kinds.append("forward")
+        f, c = self.counter(self.to_x(np.array(members)))
+        if key not in self.points:
+            self.points[key], self.where[key] = (float(f[0]), c[0]), u.copy()
+        f0, c0 = f[0], c[0]
+        grad = np.empty(n)
+        jac = np.empty((c.shape[1], n))
+        for i, kind in enumerate(kinds):
+            a, b = 1 + 2 * i, 2 + 2 * i
+            if kind == "central":
+                grad[i] = (f[a] - f[b]) / (2 * h)
+                jac[:, i] = (c[a] - c[b]) / (2 * h)
+            elif kind == "backward":
+                grad[i] = (3 * f0 - 4 * f[a] + f[b]) / (2 * h)
+                jac[:, i] = (3 * c0 - 4 * c[a] + c[b]) / (2 * h)
+            else:
+                grad[i] = (-3 * f0 + 4 * f[a] - f[b]) / (2 * h)
+                jac[:, i] = (-3 * c0 + 4 * c[a] - c[b]) / (2 * h)
+        self.gradients[key] = (grad, jac)
+        return grad, jac
+
+    def noise(self, u, f_scale):
+        """Relative noise at u: the largest of the objective's (/ f_scale) and each constraint's."""
+        n = u.size
+        direction = np.where(np.arange(n) % 2 == 0, 1.0, -1.0) / math.sqrt(n)  # fixed: deterministic
+        direction = np.where(u + NOISE_POINTS * NOISE_SPACING > 1.0, -np.abs(direction), direction)
+        direction = np.where(u - NOISE_POINTS * NOISE_SPACING < 0.0, np.abs(direction), direction)
+        U = u[None, :] + NOISE_SPACING * np.arange(NOISE_POINTS)[:, None] * direction[None, :]
+        f, c = self.counter(self.to_x(U))
+        if not (np.all(np.isfinite(f)) and np.all(np.isfinite(c))):
+            return float("inf")
+        noise = _fourth_difference_noise(f / f_scale)
+        for k in range(c.shape[1]):
+            noise = max(noise, _fourth_difference_noise(c[:, k]))
+        return noise
+
+
+def _rank(feasible, fun, violation):
+    return (0, fun) if feasible else (1, violation)
+
+
+def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[int, tuple]] = None,
+           step: Optional[float] = None, max_iterations: int = DEFAULT_MAX_ITERATIONS,
+           tolerance: float = KKT_TOLERANCE, feasibility_tolerance: float = FEASIBILITY_TOLERANCE,
+           ftol: Optional[float] = None, margin: Optional[float] = None) -> PolishResult:
+    """Polish x0 (problem units) on ``fun`` within [lower, upper]: SLSQP for each combination of the
+    integer dimensions' allowed values, the best kept by Deb's rule, with its KKT certificate
+    (taichi_flap.optimise.certificate; ``tolerance`` is the certificate's). ``step``: the
+    finite-difference step in scaled coordinates (None: the noise rule of the module docstring).
+    ``ftol``: SLSQP's objective tolerance (relative; default tolerance**2, floored at 1e-12).
+    ``margin``: SLSQP aims at c >= margin (default TARGET_MARGIN x feasibility_tolerance)."""
+    from scipy.optimize import minimize
+
+    lower = np.asarray(lower, float).reshape(-1)
+    upper = np.asarray(upper, float).reshape(-1)
+    x0 = np.clip(np.asarray(x0, float).reshape(-1), lower, upper)
+    integers = {int(k): tuple(v) for k, v in (integers or {}).items()}
+    cont = np.array([j for j in range(x0.size) if j not in integers], dtype=int)
+    counter = _Counter(fun)
+    ftol = max(1e-12, tolerance ** 2) if ftol is None else ftol
+    margin = TARGET_MARGIN * feasibility_tolerance if margin is None else float(margin)
+    kept, tried, total_iterations = None, [], 0
+    combinations = list(itertools.product(*[integers[k] for k in sorted(integers)])) or [()]
+    for combo in combinations:
+        template = x0.copy()
+        for k, value in zip(sorted(integers), combo):
+            template[k] = value
+        scaled = _Scaled(counter, lower, upper, cont, template)
+        u0 = (x0[cont] - lower[cont]) / scaled.width
+        f0, _ = scaled.values(u0)
+        f_scale = abs(f0) if np.isfinite(f0) and f0 != 0 else 1.0
+        noise = scaled.noise(u0, f_scale)
+        scaled.step = float(step) if step is not None else step_for_noise(noise)
+
+        def objective(u):
+            return scaled.values(u)[0] / f_scale
+
+        def gradient(u):
+            return scaled.derivatives(u)[0] / f_scale
+
+        def cons(u):  # aimed a tenth of the feasibility tolerance inside, so that the end is strictly feasible
+            return scaled.values(u)[1] - margin
+
+        def cons_jac(u):
+            return scaled.derivatives(u)[1]
+
+        start = u0
+        for attempt in range(1 + RESTARTS):  # a restart from an infeasible end (iteration limit) restores it
+            res = minimize(objective, start, jac=gradient, method="SLSQP", bounds=[(0.0, 1.0)] * cont.size,
+                           constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],
+                           options={"maxiter": int(max_iterations), "ftol": ftol})
+            total_iterations += int(res.nit)
+            u = np.clip(np.asarray(res.x, float), 0.0, 1.0)
+            f, c = scaled.values(u)
+            if (np.min(c, initial=0.0) >= -feasibility_tolerance and np.isfinite(f)) or int(res.nit) == 0:
+                break
+            start = u
+        if np.min(c, initial=0.0) < -feasibility_tolerance or not np.isfinite(f):
+            # SLSQP ended (slightly) infeasible, e.g. at its iteration limit: the best point it has
+            # evaluated by Deb's rule, strictly feasible first (the start among them), is kept
+            u, f, c = scaled.incumbent(feasibility_tolerance)
+        grad, jac = scaled.derivatives(u)
+        cert = kkt_certificate(u, grad, c, jac, f_scale=f_scale, tolerance=tolerance,
+                               feasibility_tolerance=feasibility_tolerance)
+        feasible = bool(np.min(c, initial=0.0) >= -feasibility_tolerance)
+        violation = float(max(0.0, -np.min(c, initial=0.0)))
+        tried.append((dict(zip(sorted(integers), combo)), float(f), feasible, cert.certified))
+        candidate = dict(u=u, f=float(f), c=np.asarray(c, float), feasible=feasible, cert=cert,
+                         step=scaled.step, noise=noise, message=str(res.message), scaled=scaled,
+                         combo=dict(zip(sorted(integers), combo)), grad=grad)
+        if kept is None or _rank(feasible, float(f), violation) < _rank(kept["feasible"], kept["f"],
+                                                                        float(max(0.0, -np.min(kept["c"], initial=0.0)))):
+            kept = candidate
+    x = kept["scaled"].to_x(kept["u"])[0]
+    gradient_x = np.full(x0.size, np.nan)
+    gradient_x[cont] = kept["grad"] / kept["scaled"].width
+    cert = kept["cert"]
+    # bound multipliers back to problem units (objective units per unit of the parameter)
+    mu = np.zeros(x0.size)
+    mu[cont] = cert.bound_multipliers / kept["scaled"].width
+    cert.bound_multipliers = mu
+    cert.lower_bounds = [int(cont[j]) for j in cert.lower_bounds]
+    cert.upper_bounds = [int(cont[j]) for j in cert.upper_bounds]
+    return PolishResult(x=x, fun=kept["f"], constraints=kept["c"], feasible=kept["feasible"], certificate=cert,
+                        iterations=total_iterations, evaluations=counter.evaluations, batches=counter.batches,
+                        step=kept["step"], noise=kept["noise"], message=kept["message"], integers=kept["combo"],
+                        gradient=gradient_x, tried=tried)
+
+
+# ----------------------------------------------------------------------------------------------
+# The polish phase after a global search: several distinct starts on the search grid, the best one
+# again on the full grid
+def distinct_starts(positions, costs, violations, lower, upper, count, separation=0.1, integers=()) -> list:
+    """Indices of up to ``count`` of the given points (e.g. a swarm's personal bests), best first by
+    Deb's rule (feasible by cost, then infeasible by violation), each at least ``separation`` (scaled
+    coordinates, largest component over the continuous dimensions) from every one chosen before it."""
+    positions = np.atleast_2d(np.asarray(positions, float))
+    costs = np.asarray(costs, float)
+    violations = np.asarray(violations, float)
+    lower = np.asarray(lower, float)
+    width = np.asarray(upper, float) - lower
+    cont = np.array([j for j in range(positions.shape[1]) if j not in set(integers)], dtype=int)
+    infeasible = (violations != 0).astype(int)
+    order = np.lexsort((np.arange(costs.size), np.where(infeasible == 1, violations, costs), infeasible))
+    chosen = []
+    for i in order:
+        if not np.isfinite(costs[i]) and infeasible[i] == 0:
+            continue
+        u = (positions[i, cont] - lower[cont]) / width[cont]
+        if all(np.max(np.abs(u - (positions[j, cont] - lower[cont]) / width[cont])) > separation for j in chosen):
+            chosen.append(int(i))
+        if len(chosen) >= count:
+            break
+    return chosen
+
+
+@dataclass
+class PhaseResult:
+    starts: list  # PolishResult of each start on the search grid
+    best_start: int  # index into starts of the one kept
+    full: Optional[PolishResult]  # the kept one polished again on the full grid (None: one grid only)
+    final: PolishResult  # full (never worse than chosen.x on the full grid by Deb's rule), else chosen
+    evaluations: int  # all members, both grids
+    full_evaluations: int  # of them on the full grid
+    iterations: int  # SLSQP iterations, all polishes
+
+
+def rank_of(r: PolishResult) -> tuple:
+    """Deb's rule as a sort key of a polish result."""
+    return _rank(r.feasible, r.fun, float(max(0.0, -np.min(r.constraints, initial=0.0))))
+
+
+def polish_phase(search_fun: BatchFunction, starts, lower, upper, *, integers=None,
+                 full_fun: Optional[BatchFunction] = None, report: Optional[Callable[[str], None]] = None,
+                 **options) -> PhaseResult:
+    """Polish each start on ``search_fun`` (integers enumerated), keep the best by Deb's rule, polish
+    it again on ``full_fun`` (the full grid) with its integers held; ``options`` go to ``polish``."""
+    integers = dict(integers or {})
+    results = []
+    for k, x0 in enumerate(starts):
+        r = polish(search_fun, x0, lower, upper, integers=integers, **options)
+        results.append(r)
+        if report:
+            report(f"polish {k + 1}/{len(starts)} (search grid): objective {r.fun:.6g}, "
+                   f"{'feasible' if r.feasible else 'INFEASIBLE'}, KKT {r.certificate.stationarity:.2g}, "
+                   f"{r.evaluations} evaluations, {r.integers}")
+    best = min(range(len(results)), key=lambda k: rank_of(results[k]))
+    chosen = results[best]
+    full = None
+    if full_fun is not None:
+        held = {k: (int(round(chosen.x[k])),) for k in integers}
+        tol = options.get("feasibility_tolerance", FEASIBILITY_TOLERANCE)
+        full = polish(full_fun, chosen.x, lower, upper, integers=held, margin=FULL_GRID_MARGIN * tol, **options)
+        if report:
+            report(f"polish (full grid): objective {full.fun:.6g}, {'feasible' if full.feasible else 'INFEASIBLE'}, "
+                   f"KKT {full.certificate.stationarity:.2g}, {full.evaluations} evaluations, "
+                   f"least constraint slack {np.min(full.constraints, initial=np.inf):.3g}, SLSQP: {full.message}")
+    final = full if full is not None else chosen  # full starts at chosen.x and keeps it unless better (Deb)
+    evaluations = sum(r.evaluations for r in results) + (full.evaluations if full else 0)
+    iterations = sum(r.iterations for r in results) + (full.iterations if full else 0)
+    return PhaseResult(starts=results, best_start=best, full=full, final=final, evaluations=evaluations,
+                       full_evaluations=full.evaluations if full else 0, iterations=iterations)
