@@ -44,6 +44,8 @@ model:
                                # the package default is the momentum model (section 6b)
   power_pairing: thesis        # the thesis's own readings of Eq. 3-23 and Eq. 3-15, as in its
   wing_inertia: eq_3_15        # Table 3-6 (docs/MODEL.md); the physical defaults give more power
+  rotational_force: thesis_printed  # Eq. 3-17 as printed (+C_r eta_dot c^2 / 2), as the thesis's tables; the
+                                   # default is the thin-airfoil term (docs/MODEL.md section 8)
 resolution:
   span_elements: 100
   time_steps: 1000

@@ -39,6 +39,8 @@ model:                         # the thesis's own readings of Eqs. 3-15 and 3-23
                                # the package default is the momentum model (section 6b)
   power_pairing: thesis        # printed pairing M_x.Om_eta + M_y.Om_theta + M_z.Om_phi
   wing_inertia: eq_3_15        # printed inertia term (rotating-frame part only)
+  rotational_force: thesis_printed  # Eq. 3-17 as printed (+C_r eta_dot c^2 / 2), as the thesis's tables; the
+                                   # default is the thin-airfoil term (docs/MODEL.md section 8)
 resolution:
   span_elements: 100
   time_steps: 1000

@@ -35,8 +35,8 @@ MAX_PAIRS = 2
 # wing_consts: one row per wing pair
 WING_CONSTANTS = ("span", "translational_coefficient", "drag_coefficient_0", "drag_coefficient_90",
                   "rotational_coefficient", "viscous_torque_mu1", "viscous_torque_mu2", "thickness",
-                  "radius_of_gyration", "element_width")
-W_SPAN, W_CT, W_CD0, W_CD90, W_CR, W_MU1, W_MU2, W_THICK, W_R2, W_DR = range(len(WING_CONSTANTS))
+                  "radius_of_gyration", "element_width", "rotational_coefficient_reversed")
+W_SPAN, W_CT, W_CD0, W_CD90, W_CR, W_MU1, W_MU2, W_THICK, W_R2, W_DR, W_CR_REVERSED = range(len(WING_CONSTANTS))
 N_WING_CONSTS = len(WING_CONSTANTS)
 # consts: the flight constants, then the induction solve's
 FLIGHT_CONSTANTS = ("air_density", "flight_speed", "body_mass", "gravity", "wings_per_pair")
@@ -156,12 +156,13 @@ class WingConstants:
     translational_coefficient: REAL  # C_t of Eq. 3-33
     drag_coefficient_0: REAL
     drag_coefficient_90: REAL
-    rotational_coefficient: REAL  # C_r of Eq. 3-17
+    rotational_coefficient: REAL  # K of Eq. 3-17, Gamma_r = K eta_dot c^2 / 2, where u <= 0 (model.rotational_circulation_coefficients)
     viscous_torque_mu1: REAL
     viscous_torque_mu2: REAL
     thickness: REAL
     radius_of_gyration: REAL
     element_width: REAL  # dr
+    rotational_coefficient_reversed: REAL  # K where u > 0 (the trailing edge leads)
 
 
 @ti.dataclass
@@ -273,7 +274,8 @@ def read_wing(wing_consts: ti.template(), pair):
         drag_coefficient_0=wing_consts[pair, W_CD0], drag_coefficient_90=wing_consts[pair, W_CD90],
         rotational_coefficient=wing_consts[pair, W_CR], viscous_torque_mu1=wing_consts[pair, W_MU1],
         viscous_torque_mu2=wing_consts[pair, W_MU2], thickness=wing_consts[pair, W_THICK],
-        radius_of_gyration=wing_consts[pair, W_R2], element_width=wing_consts[pair, W_DR])
+        radius_of_gyration=wing_consts[pair, W_R2], element_width=wing_consts[pair, W_DR],
+        rotational_coefficient_reversed=wing_consts[pair, W_CR_REVERSED])
 
 
 @ti.func
@@ -847,11 +849,11 @@ def element_lanes(r: ti.template(), chord: ti.template(), pair, k0, n_span, vz_f
 
 
 @ti.func
-def aero_blade_force(u, v, C_L, C_D, speed, c, deta, a_u, a_v, C_r, m11, m22, rho):
+def aero_blade_force(u, v, C_L, C_D, speed, c, deta, a_u, a_v, C_r, C_r_reversed, m11, m22, rho):
     """Aerodynamic force per unit span in the blade frame (F_y, F_z): circulation (Eqs. 3-13,
     3-17), added mass (Eq. 3-14) and viscous drag (Eqs. 3-16, 3-34), with the steady C_L, C_D of
     `force_coefficients` (the thesis's C_t sin 2alpha and Eq. 3-34, or another coefficient model)."""
-    gamma = -0.5 * C_L * speed * c + 0.5 * C_r * deta * c * c  # Eq. 3-17 with C_t sin 2alpha -> C_L
+    gamma = -0.5 * C_L * speed * c + 0.5 * ti.select(u > 0.0, C_r_reversed, C_r) * deta * c * c  # Eq. 3-17, C_L
     drag = 0.5 * rho * c * C_D * speed
     F_y = -rho * v * gamma + (m22 * v * deta - m11 * a_u) - drag * u  # Eqs. 3-13, 3-14, 3-16
     F_z = rho * u * gamma + (m11 * u * deta - m22 * a_v) - drag * v
@@ -888,7 +890,8 @@ def element_loads(rk, c, m_el, v_y, v_z, a, ap, dw_y, dw_z, kin, wing, flight, r
     acc_z = rk * q_dde[2]
     a_u = c_eta * acc_y - s_eta * acc_z
     a_v = s_eta * acc_y + c_eta * acc_z
-    F_y, F_z = aero_blade_force(u, v, C_L, C_D, speed, c, deta, a_u, a_v, C_r, m11, m22, rho)
+    F_y, F_z = aero_blade_force(u, v, C_L, C_D, speed, c, deta, a_u, a_v, C_r, wing.rotational_coefficient_reversed,
+                                m11, m22, rho)
     F_aero = ti.Vector([0.0, c_eta * F_y + s_eta * F_z, -s_eta * F_y + c_eta * F_z]) * dr  # R_eta^T
     visc_rate = wing.viscous_torque_mu1 * kin.frequency + wing.viscous_torque_mu2 * ti.abs(deta)
     torque = ((m11 - m22) * u * v - I_a * ddeta - PI / 16.0 * rho * c ** 4 * visc_rate * deta) * dr  # Eq. 3-22

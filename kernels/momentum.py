@@ -130,8 +130,8 @@ def blade_thrust(mstate: ti.template(), p, w, n_time, rk, c, v, ext, wing, rho, 
             m22 = 0.25 * PI * rho * c[l] * c[l]
             C_L, C_D = force_coefficients(u, vv, eta, w_y, w_z, sin2, cos_sq, sin_sq, C_t, cd0, cd90, alpha_mode,
                                           coefficients)  # Eqs. 3-33, 3-34 or the `coefficients` model
-            F_y, F_z = aero_blade_force(u, vv, C_L, C_D, speed, c[l], deta, rk[l] * au_r, rk[l] * av_r, C_r, m11, m22,
-                                        rho)
+            F_y, F_z = aero_blade_force(u, vv, C_L, C_D, speed, c[l], deta, rk[l] * au_r, rk[l] * av_r, C_r,
+                                        wing.rotational_coefficient_reversed, m11, m22, rho)
             acc[l] += weight * (F_y * t_u + F_z * t_v)
     return n_wing * wing.element_width * acc / (n_time - 1)
 

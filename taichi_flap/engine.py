@@ -84,7 +84,8 @@ class Engine:
             row[b.W_CT] = model.translational_coefficient(wing, options.induced_flow)  # Eq. 3-19 or M-0
             row[b.W_CD0] = wing.drag_coefficient_0
             row[b.W_CD90] = wing.drag_coefficient_90
-            row[b.W_CR] = wing.rotational_coefficient
+            row[b.W_CR], row[b.W_CR_REVERSED] = model.rotational_circulation_coefficients(
+                wing, options.rotational_force)  # Eq. 3-17 (docs/MODEL.md section 8)
             row[b.W_MU1] = wing.viscous_torque_mu1
             row[b.W_MU2] = wing.viscous_torque_mu2
             row[b.W_THICK] = wing.thickness

@@ -55,7 +55,8 @@ class Wing:
     real_wing_scaling: str = REAL_WING_SCALINGS[0]  # one of REAL_WING_SCALINGS
     drag_coefficient_0: float = 0.07  # C_D(0)
     drag_coefficient_90: float = 3.06  # C_D(pi/2)
-    rotational_coefficient: float = math.pi  # C_r
+    rotational_coefficient: float = math.pi  # C_r (Eq. 3-17 as printed: rotational_force thesis_printed)
+    rotation_axis: float = 0.25  # x0, pitch axis as a chord fraction from the leading edge (rotational_force thin_airfoil)
     translational_coefficient: float | None = None  # C_t; None -> Eq. 3-19
     viscous_torque_mu1: float = 0.2  # mu_1 (Eq. 3-22)
     viscous_torque_mu2: float = 0.2  # mu_2
@@ -124,6 +125,7 @@ class ModelOptions:
     coefficients: str = OPTION["coefficients"].default
     disc_area: str = OPTION["disc_area"].default
     induced_direction: str = OPTION["induced_direction"].default
+    rotational_force: str = OPTION["rotational_force"].default
     induction: InductionSettings = field(default_factory=InductionSettings)
     momentum: MomentumSettings = field(default_factory=MomentumSettings)
     coefficient_table: CoefficientTable = field(default_factory=CoefficientTable)  # coefficients: table
@@ -318,3 +320,17 @@ def radius_of_gyration(wing: Wing) -> float:
     r = (np.arange(n) + 0.5) / n * wing.span
     second_moment = float(np.sum(chord(wing, r) * r**2)) * (wing.span / n)
     return math.sqrt(second_moment / wing_area(wing))
+
+
+def rotational_circulation_coefficients(wing: Wing, rotational_force: str):
+    """(K_minus, K_plus): the rotational circulation of Eq. 3-17 is Gamma_r = 1/2 K eta_dot c^2 with
+    K = K_minus where the blade-frame velocity u <= 0 (the wing's leading edge, on the -y side of the
+    blade frame, leads) and K = K_plus where u > 0 (the trailing edge leads). thin_airfoil:
+    K = -2 pi (3/4 - x_lead), x_lead = x0 or 1 - x0 from the edge that leads, the sign of the
+    translational term -1/2 C_L |w| c; thesis_printed: K = +C_r on both (docs/MODEL.md section 8)."""
+    if rotational_force == "thin_airfoil":
+        x0 = float(wing.rotation_axis)
+        return -2.0 * math.pi * (0.75 - x0), -2.0 * math.pi * (0.75 - (1.0 - x0))
+    if rotational_force == "thesis_printed":
+        return float(wing.rotational_coefficient), float(wing.rotational_coefficient)
+    raise ValueError(f"unknown rotational_force {rotational_force!r}")

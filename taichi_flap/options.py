@@ -68,6 +68,10 @@ OPTIONS = (
            "steady C_L(alpha), C_D(alpha): the thesis's C_t sin 2alpha and C_D0 cos^2 + C_D90 sin^2 "
            "(Eqs. 3-33, 3-34), the revolving-wing fits of Dickinson, Lehmann & Sane 1999, the peer's "
            "1.2 sin 2alpha and 0.4 + 2 sin^2 alpha, or a table in alpha (model.coefficient_table)"),
+    Option("rotational_force", ("thin_airfoil", "thesis_printed"),
+           "rotational circulation of Eq. 3-17: thin-airfoil theory for a plate pitching about the axis "
+           "x0 (wing.rotation_axis), Gamma_r = -1/2 2 pi (3/4 - x0_lead) eta_dot c^2 with x0_lead from the "
+           "edge that leads (same sense as the translational term), or +1/2 C_r eta_dot c^2 as printed"),
 )
 OPTION = {o.name: o for o in OPTIONS}
 

@@ -746,7 +746,14 @@ def aero_forces(u, v, alpha, c, deta, a_u, a_v, wing: Wing, C_t, rho, options: M
     m11 = 0.25 * math.pi * rho * b_t**2  # Eq. 3-18
     m22 = 0.25 * math.pi * rho * c**2  # Eq. 3-18
     CL, CD = force_coefficients(alpha, C_t, wing, options)  # Eqs. 3-33, 3-34 or the `coefficients` model
-    Gamma = -0.5 * CL * w_abs * c + 0.5 * wing.rotational_coefficient * deta * c**2  # Eq. 3-17, C_t sin 2α -> C_L
+    if options.rotational_force == "thin_airfoil":  # Eq. 3-17 from thin-airfoil theory (docs/MODEL.md §8)
+        x_lead = np.where(u > 0.0, 1.0 - wing.rotation_axis, wing.rotation_axis)  # axis from the edge that leads
+        Gamma_rot = -0.5 * (2.0 * math.pi * (0.75 - x_lead)) * deta * c**2  # dα/dη = +1: the sense of −½C_L|w|c
+    elif options.rotational_force == "thesis_printed":
+        Gamma_rot = 0.5 * wing.rotational_coefficient * deta * c**2  # Eq. 3-17 as printed
+    else:
+        raise ValueError(f"unknown rotational_force {options.rotational_force!r}")
+    Gamma = -0.5 * CL * w_abs * c + Gamma_rot  # Eq. 3-17, C_t sin 2α -> C_L
     F_y = (
         -rho * v * Gamma  # Eq. 3-13 (circulation)
         + (m22 * v * deta - m11 * a_u)  # Eq. 3-14 (added mass)

@@ -68,7 +68,8 @@ MOMENTUM_VARIANTS = {  # non-default settings of the momentum solve (docs/MODEL.
 }
 COMBINATIONS = {
     # the readings of every thesis-table case (cases/hawkmoth_table_4_1_V*.yaml, hawkmoth_hover_sun_du.yaml)
-    "thesis_tables": {"induced_flow": "thesis", "power_pairing": "thesis", "wing_inertia": "eq_3_15"},
+    "thesis_tables": {"induced_flow": "thesis", "power_pairing": "thesis", "wing_inertia": "eq_3_15",
+                      "rotational_force": "thesis_printed"},
     "analytic_thesis_printed": {"derivatives": "analytic", "power_pairing": "thesis", "frame_order": "printed"},
 }
 # option values that come with their data: the coefficient table is the Dickinson et al. 1999 fit

@@ -45,7 +45,9 @@ MEANINGS = {
         "chord_table": "shape table: {span: [r/R, ...], chord: [c/R, ...]}, piecewise linear",
         "drag_coefficient_0": "C_D(0) of Eq. 3-34 (Table 3-4)",
         "drag_coefficient_90": "C_D(90 deg) of Eq. 3-34 (Table 3-4)",
-        "rotational_coefficient": "rotational circulation coefficient C_r (Eq. 3-17)",
+        "rotational_coefficient": "rotational circulation coefficient C_r of Eq. 3-17 as printed (model.rotational_force: thesis_printed)",
+        "rotation_axis": "pitch axis x0 as a chord fraction from the leading edge (0.25: quarter chord, the thesis's C_r = pi); "
+                         "the derived rotational force (Eq. 3-17, model.rotational_force: thin_airfoil)",
         "translational_coefficient": "translational lift coefficient C_t; not given: from the aspect ratio (Eq. 3-19)",
         "viscous_torque_mu1": "viscous torque coefficient mu_1 (Eq. 3-22)",
         "viscous_torque_mu2": "viscous torque coefficient mu_2 (Eq. 3-22)",

@@ -130,6 +130,7 @@ WING_KEYS = keys_of(model.Wing, {
     "drag_coefficient_0": ("", non_negative),
     "drag_coefficient_90": ("", non_negative),
     "rotational_coefficient": ("", finite),
+    "rotation_axis": ("", in_range(0, 1)),
     "translational_coefficient": ("", positive),
     "viscous_torque_mu1": ("", non_negative),
     "viscous_torque_mu2": ("", non_negative),
