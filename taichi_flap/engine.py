@@ -216,7 +216,10 @@ class Engine:
         stroke = np.max(state[:, :, :, b.M_PHI], axis=2) - np.min(state[:, :, :, b.M_PHI], axis=2)  # (P, n_pairs)
         disc = np.stack([model.disc_area(wing, stroke[:, w], options.disc_area)
                          for w, wing in enumerate(insect.pairs)], axis=1)
-        p_ideal = np.maximum(thrust, 0.0) ** 1.5 / np.sqrt(2.0 * flight.air_density * np.max(disc, axis=1))
+        from . import momentum as momentum_theory
+        d_y = 1.0 if options.flight_direction == "+y" else -1.0  # V_a = −V d̂ at the disc (Eq. M-7)
+        p_ideal = momentum_theory.ideal_induced_power(thrust, np.max(disc, axis=1), flight.air_density,
+                                                      flight.speed**2, -flight.speed * d_y * t_y)
         out["ideal_induced_power_per_kg"] = p_ideal / insect.body_mass
         out["induced_power_factor"] = np.where(
             p_ideal > 0.0, out["power_aero_per_kg"] * insect.body_mass / np.where(p_ideal > 0.0, p_ideal, 1.0), np.nan)

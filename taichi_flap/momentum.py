@@ -138,3 +138,27 @@ def solve_annuli(blade_thrust, area, U, r_hat, air_sq, air_dot_t, rho, n_wing, t
         done = done | (act & ((g_c == 0.0) | (np.abs(b - a) <= tolerance) | settled))
     converged = done & bracketed
     return U * np.tan(x), iterations, converged
+
+
+def ideal_induced_power(thrust, area, rho, air_sq=0.0, air_dot_t=0.0, iterations=200):
+    """Ideal induced power of a uniformly loaded actuator disc of area A at the flight condition
+    (Eq. M-7): P_ideal = T v with v the root of Glauert's balance T = 2 ρ A v |V_a − v t̂| (Eq. M-2
+    with F = 1, one v over the disc; V_a the free stream at the disc, −V d̂, given by air_sq = |V_a|²,
+    air_dot_t = V_a·t̂). In hover (V_a = 0) v = √(T/2ρA) and P_ideal = T^{3/2}/√(2ρA); 0 where T ≤ 0.
+
+    v by bisection on [0, 2(|V_a·t̂| + √(T/2ρA))], where the balance's left side is below T at 0 and
+    above it at the end (|V_a − v t̂| ≥ v − V_a·t̂ ≥ v/2 there): the smallest root where there are
+    several (a descending disc). Vectorised; the bracket halves `iterations` times (to round-off)."""
+    T = np.maximum(np.asarray(thrust, dtype=float), 0.0)
+    area = np.asarray(area, dtype=float)
+    air_sq = np.broadcast_to(np.asarray(air_sq, dtype=float), T.shape)
+    air_dot_t = np.broadcast_to(np.asarray(air_dot_t, dtype=float), T.shape)
+    v_hover = np.sqrt(T / (2.0 * rho * area))
+    if not np.any(air_sq > 0.0):
+        return T * v_hover  # hover: the closed form (T^{3/2}/√(2ρA))
+    lo, hi = np.zeros(T.shape), 2.0 * (np.abs(air_dot_t) + v_hover)
+    for _ in range(int(iterations)):
+        mid = 0.5 * (lo + hi)
+        below = momentum_thrust(mid, area, 1.0, air_sq, air_dot_t, rho) < T
+        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+    return T * 0.5 * (lo + hi)

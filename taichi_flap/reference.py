@@ -1123,7 +1123,9 @@ def evaluate(params, insect: Insect, flight: FlightCondition, options: ModelOpti
     # t̂ over the larger pair disc
     thrust = np.sum(np.stack([np.sum(res["force_aero_mean"] * results[0]["t_hat"], axis=-1) for res in results]), axis=0)
     disc_by_pair = by_pair("disc_area")
-    p_ideal = np.maximum(thrust, 0.0) ** 1.5 / np.sqrt(2.0 * common["rho"] * np.max(disc_by_pair, axis=1))
+    air = -common["speed"] * d_hat  # V_a = −V d̂: Glauert's disc at the flight condition (Eq. M-7)
+    p_ideal = momentum.ideal_induced_power(thrust, np.max(disc_by_pair, axis=1), common["rho"], air @ air,
+                                           results[0]["t_hat"] @ air)
     out["ideal_induced_power_per_kg"] = p_ideal / m_insect
     out["induced_power_factor"] = np.where(p_ideal > 0.0, p_aero * m_insect / np.where(p_ideal > 0.0, p_ideal, 1.0),
                                            np.nan)
