@@ -18,8 +18,10 @@ Each warning is {"code": ..., "message": ...}; the codes and their thresholds:
 - `not_trimmed`: the flight is not in equilibrium: an optimum that misses its constraints on the
   full grid, or whose L/W exceeds its minimum (or, in level flight, T/W its body drag) by more than
   TRIM_TOLERANCE (0.05 of the weight); an evaluation whose L/W is off 1 by more than
-  EVALUATION_TRIM_TOLERANCE (0.1), or whose T/W is off 0 by as much in hover (below -0.1 in
-  forward flight: the wings pull the insect back).
+  EVALUATION_TRIM_TOLERANCE (0.1) (short: it sinks; excess lift: it climbs), or whose T/W is off 0
+  by as much in hover, or off the body drag D/W by as much in forward flight (below: it
+  decelerates, the wings pulling it back where there is no body; above: excess thrust, it
+  accelerates); each message gives the figure and the excess.
 - `coarse_grid`: the figures come from a grid coarser than 40 x 400, the coarsest that keeps L/W
   and P/W within 0.5 % of 100 x 1000 for 90 % of random kinematics (docs/MODEL.md section 13).
 - `weaving_shape_K`: K > 0.95: the weaving reversal lasts less than ~5 % of the cycle and the
@@ -95,15 +97,27 @@ def evaluation_warnings(summary: dict) -> list:
     lw, tw = summary["lift_to_weight"], summary["thrust_to_weight"]
     speed = summary.get("settings", {}).get("flight", {}).get("speed_m_s", 0.0)
     tol = EVALUATION_TRIM_TOLERANCE
-    if abs(lw - 1.0) > tol:
-        out.append(warning("not_trimmed", f"L/W = {lw:.3f}: these kinematics do not carry the weight "
+    if lw < 1.0 - tol:
+        out.append(warning("not_trimmed", f"L/W = {lw:.3f}: these kinematics do not carry the weight, "
+                                          f"short by {1.0 - lw:.3f} W: the insect sinks "
                                           f"(trim: L/W = 1 within {tol:g})"))
+    elif lw > 1.0 + tol:
+        out.append(warning("not_trimmed", f"L/W = {lw:.3f}: excess lift of {lw - 1.0:.3f} W: the insect "
+                                          f"climbs (trim: L/W = 1 within {tol:g})"))
+    drag = summary.get("body_drag_to_weight", 0.0)  # D_body/W (flight_figures); 0 without a body
     if speed == 0.0 and abs(tw) > tol:
         out.append(warning("not_trimmed", f"T/W = {tw:.3f} in hover: a net horizontal force "
                                           f"(trim: |T/W| <= {tol:g})"))
-    elif speed > 0.0 and tw < -tol:
-        out.append(warning("not_trimmed", f"T/W = {tw:.3f} at V = {speed:g} m/s: the wings pull the "
-                                          f"insect back"))
+    elif speed > 0.0 and tw < drag - tol:
+        out.append(warning("not_trimmed", f"T/W = {tw:.3f} at V = {speed:g} m/s, below the body drag "
+                                          f"D/W = {drag:.3f} by {drag - tw:.3f} W: the insect decelerates "
+                                          f"(trim: T/W = D/W within {tol:g})" if drag else
+                                          f"T/W = {tw:.3f} at V = {speed:g} m/s: the wings pull the insect back "
+                                          f"(trim: T/W = 0 within {tol:g})"))
+    elif speed > 0.0 and tw > drag + tol:
+        out.append(warning("not_trimmed", f"T/W = {tw:.3f} at V = {speed:g} m/s: excess thrust of "
+                                          f"{tw - drag:.3f} W over the body drag D/W = {drag:.3f}: the insect "
+                                          f"accelerates (trim: T/W = D/W within {tol:g})"))
     return out + validity_warnings(summary, summary.get("kinematics", {}))
 
 

@@ -149,11 +149,11 @@ def _evaluate_into(case: Case, out_dir: Path, engine, figures, fig_dir) -> dict:
     validity_report = validity.report(case, summary, on)  # undefined figures and validity warnings
     if "undefined" in validity_report:
         summary["undefined"] = validity_report["undefined"]
-    add_pair_figures(summary, case, on)
+    add_pair_figures(summary, case, primary)  # the case's own induced flow (also when it is off)
     summary["warnings"] = evaluation_warnings(summary) + [
         warning("outside_validity", text) for text in validity_report.get("warnings", [])]
     summary["wall_time_s"] = time.perf_counter() - t0
-    write_csv(out_dir / TIME_HISTORY, history_columns(on, off, case))
+    write_csv(out_dir / TIME_HISTORY, history_columns(primary, off, case))  # unsuffixed: the case's induced flow
     spanwise.write(out_dir / SPANWISE, spanwise.distributions(case))
     write_json(out_dir / "summary.json", summary)
     if figures:
@@ -209,7 +209,7 @@ def weaving_phase(vector, layout) -> float:
 
 
 def pair_figures(case: Case, on: dict, pair: int) -> dict:
-    """Figures of one wing pair: mean |alpha| at the history station (with induced flow), the
+    """Figures of one wing pair: mean |alpha| at the history station (the case's induced flow), the
     stroke-plane angle, and where the element histories are taken (r/R, c/R)."""
     alpha = on["alpha_75_by_pair"][0, :, pair]
     r_over_R, chord_over_R = history_station(case, pair)
