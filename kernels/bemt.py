@@ -25,6 +25,7 @@ from ..options import (ANGLE_OF_ATTACK_PRINTED, COEFFICIENT_TABLE_MAX_ROWS, COEF
                        DICKINSON_1999_DRAG, DICKINSON_1999_LIFT, FLIGHT_DIRECTION_PLUS_Y, FRAME_ORDER_PRINTED,
                        INDUCED_FLOW_MOMENTUM, INDUCED_FLOW_THESIS, NEGATIVE_POWER_POSITIVE_PART, ON,
                        POWER_PAIRING_RIGID_BODY, SINUSOIDAL_DRAG, SINUSOIDAL_LIFT, WING_INERTIA_EQ_3_15)
+from ..options import ROTATION_EDGE_BAND
 from ..parameters import (I_FLAPPING_AMPLITUDE, I_FLAPPING_MULTIPLIER_N, I_FLAPPING_OFFSET, I_FLAPPING_PHASE,
                           I_FREQUENCY, I_PITCHING_AMPLITUDE, I_PITCHING_OFFSET, I_PITCHING_PHASE,
                           I_PITCHING_SHAPE_C_ETA, I_STROKE_PLANE, I_WEAVING_AMPLITUDE, I_WEAVING_OFFSET,
@@ -853,7 +854,9 @@ def aero_blade_force(u, v, C_L, C_D, speed, c, deta, a_u, a_v, C_r, C_r_reversed
     """Aerodynamic force per unit span in the blade frame (F_y, F_z): circulation (Eqs. 3-13,
     3-17), added mass (Eq. 3-14) and viscous drag (Eqs. 3-16, 3-34), with the steady C_L, C_D of
     `force_coefficients` (the thesis's C_t sin 2alpha and Eq. 3-34, or another coefficient model)."""
-    gamma = -0.5 * C_L * speed * c + 0.5 * ti.select(u > 0.0, C_r_reversed, C_r) * deta * c * c  # Eq. 3-17, C_L
+    lead = ti.min(1.0, ti.max(-1.0, -u / ti.max(speed * ROTATION_EDGE_BAND, 1e-30)))  # +1: leading edge first
+    C_rot = 0.5 * (C_r + C_r_reversed) + 0.5 * lead * (C_r - C_r_reversed)  # linear in the axis position
+    gamma = -0.5 * C_L * speed * c + 0.5 * C_rot * deta * c * c  # Eq. 3-17 with C_t sin 2alpha -> C_L
     drag = 0.5 * rho * c * C_D * speed
     F_y = -rho * v * gamma + (m22 * v * deta - m11 * a_u) - drag * u  # Eqs. 3-13, 3-14, 3-16
     F_z = rho * u * gamma + (m11 * u * deta - m22 * a_v) - drag * v

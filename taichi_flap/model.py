@@ -324,8 +324,9 @@ def radius_of_gyration(wing: Wing) -> float:
 
 def rotational_circulation_coefficients(wing: Wing, rotational_force: str):
     """(K_minus, K_plus): the rotational circulation of Eq. 3-17 is Gamma_r = 1/2 K eta_dot c^2 with
-    K = K_minus where the blade-frame velocity u <= 0 (the wing's leading edge, on the -y side of the
-    blade frame, leads) and K = K_plus where u > 0 (the trailing edge leads). thin_airfoil:
+    K = K_minus where the blade-frame velocity u < 0 (the wing's leading edge, on the -y side of the
+    blade frame, leads) and K = K_plus where u > 0 (the trailing edge leads), linear in u between
+    within 10 deg of normal incidence (options.ROTATION_EDGE_BAND, the kernel). thin_airfoil:
     K = -2 pi (3/4 - x_lead), x_lead = x0 or 1 - x0 from the edge that leads, the sign of the
     translational term -1/2 C_L |w| c; thesis_printed: K = +C_r on both (docs/MODEL.md section 8)."""
     if rotational_force == "thin_airfoil":

@@ -94,6 +94,11 @@ COEFFICIENTS_TABLE = OPTION["coefficients"].code("table")
 DICKINSON_1999_LIFT = (0.225, 1.58, 2.13, -7.20)  # C_L = c0 + c1 sin(c2 alpha_deg + c3)
 DICKINSON_1999_DRAG = (1.92, -1.55, 2.04, -9.82)  # C_D = c0 + c1 cos(c2 alpha_deg + c3)
 SINUSOIDAL_LIFT = 1.2  # C_L = 1.2 sin 2 alpha
+# rotational_force thin_airfoil (docs/MODEL.md section 8): the edge that leads is the one the chordwise
+# velocity u points to; within 10 deg of normal incidence (|u| < |w| sin 10 deg, where neither edge leads
+# and thin-airfoil theory does not hold) the axis position passes linearly in u through mid-chord, so the
+# force is continuous in the flow (a step there stalled the momentum solve of Eq. M-3 on 2.5 % of annuli)
+ROTATION_EDGE_BAND = 0.17364817766693033  # sin(10 deg)
 SINUSOIDAL_DRAG = (0.4, 2.0)  # C_D = 0.4 + 2 sin^2 alpha
 COEFFICIENT_TABLE_MAX_ROWS = 256  # rows of a coefficient table the kernels hold
 INDUCED_FLOW_THESIS = OPTION["induced_flow"].code("thesis")

@@ -48,6 +48,7 @@ from .model import (
     Wing,
 )
 from .options import DICKINSON_1999_DRAG, DICKINSON_1999_LIFT, SINUSOIDAL_DRAG, SINUSOIDAL_LIFT
+from .options import ROTATION_EDGE_BAND
 from .kinematic_forms import fourier_series
 from .parameters import (FORM_FOURIER, I_FREQUENCY, I_STROKE_PLANE, PARAMETERS, PARAMETERS_14,
                          SERIES_SYMBOLS, PairLayout)
@@ -747,7 +748,8 @@ def aero_forces(u, v, alpha, c, deta, a_u, a_v, wing: Wing, C_t, rho, options: M
     m22 = 0.25 * math.pi * rho * c**2  # Eq. 3-18
     CL, CD = force_coefficients(alpha, C_t, wing, options)  # Eqs. 3-33, 3-34 or the `coefficients` model
     if options.rotational_force == "thin_airfoil":  # Eq. 3-17 from thin-airfoil theory (docs/MODEL.md §8)
-        x_lead = np.where(u > 0.0, 1.0 - wing.rotation_axis, wing.rotation_axis)  # axis from the edge that leads
+        lead = np.clip(-u / np.maximum(w_abs * ROTATION_EDGE_BAND, 1e-30), -1.0, 1.0)  # +1: leading edge first
+        x_lead = 0.5 - (0.5 - wing.rotation_axis) * lead  # axis from the edge that leads (mid-chord at u = 0)
         Gamma_rot = -0.5 * (2.0 * math.pi * (0.75 - x_lead)) * deta * c**2  # dα/dη = +1: the sense of −½C_L|w|c
     elif options.rotational_force == "thesis_printed":
         Gamma_rot = 0.5 * wing.rotational_coefficient * deta * c**2  # Eq. 3-17 as printed

@@ -147,3 +147,30 @@ def test_advanced_rotation_gives_more_lift_than_symmetric_and_delayed_less(induc
     lift_printed = [reference.evaluate(robofly_like(s)[None], HAWKMOTH, model.FlightCondition(), printed,
                                        ROBOFLY_GRID)["lift_to_weight"][0] for s in (25.0, -25.0)]
     assert lift_printed[0] < lift_printed[1]
+
+
+def test_edge_that_leads_changes_continuously_near_normal_incidence():
+    """Within 10 deg of alpha = +-90 deg (|u| < |w| sin 10 deg) the axis position passes linearly in u
+    through mid-chord (docs/MODEL.md §8): Γ_r is continuous in u and equals the thin-airfoil values
+    outside the band."""
+    wing = HAWKMOTH.wing
+    opts = model.ModelOptions()
+    deta, c, w = 300.0, CHORD, 4.0
+
+    def gamma_rot(angle_deg):  # flow at angle_deg from -y (leading edge first for |angle| < 90 deg)
+        a = math.radians(angle_deg)
+        u, v = np.array([-w * math.cos(a)]), np.array([-w * math.sin(a)])
+        alpha = reference._wrap_half_pi(np.arctan2(v, u))
+        F0 = reference.aero_forces(u, v, alpha, c, 0.0, 0.0, 0.0, wing, C_T, RHO, opts)
+        F1 = reference.aero_forces(u, v, alpha, c, deta, 0.0, 0.0, wing, C_T, RHO, opts)
+        m22 = 0.25 * math.pi * RHO * c**2
+        m11 = 0.25 * math.pi * RHO * wing.thickness**2
+        normal = lambda F: (-v[0] * F[0][0] + u[0] * F[1][0]) / w  # noqa: E731
+        return (normal(F1) - normal(F0) - deta * (m11 * u[0]**2 - m22 * v[0]**2) / w) / (RHO * w)
+
+    full = -0.5 * 2.0 * math.pi * (0.75 - 0.25) * deta * c**2  # leading edge first, x0 = 1/4
+    assert gamma_rot(79.0) == pytest.approx(full, rel=1e-12)
+    assert gamma_rot(101.0) == pytest.approx(0.0, abs=1e-15)  # trailing edge first: the axis at 3/4
+    assert gamma_rot(90.0) == pytest.approx(0.5 * full, rel=1e-9)  # mid-chord at u = 0
+    steps = [gamma_rot(a) for a in np.linspace(79.0, 101.0, 45)]
+    assert np.max(np.abs(np.diff(steps))) < 0.1 * abs(full)  # no jump
