@@ -39,12 +39,13 @@ import numpy as np
 from . import reference_momentum as momentum
 from ..model.insect import (SECTION_LIFT_SLOPE, GRAVITY, WINGS_PER_PAIR, FlightCondition, Insect,
     ModelOptions, Resolution, Wing, mass_per_span)
-from ..model.cycle_means import cycle_mean, ideal_induced_power, induced_power_factor
+from ..model.cycle_means import cycle_mean, induced_power_factor
 from ..model.options import (DEGENERATE_EPSILON, DICKINSON_1999_DRAG, DICKINSON_1999_LIFT, SINUSOIDAL_DRAG,
     SINUSOIDAL_LIFT, history_element)
 from ..model.kinematic_forms import fourier_series
 from ..model.parameters import (FORM_FOURIER, I_FREQUENCY, I_STROKE_PLANE, PARAMETERS, PARAMETERS_14,
     SERIES_SYMBOLS, PairLayout)
+from ..model.options import ROTATION_EDGE_BAND
 
 __all__ = ["evaluate", "evaluate_pair", "wing_geometry", "parameter_columns", "kinematics", "flow_state",
            "blade_flow", "force_coefficients", "solve_induction", "induction", "momentum_induction", "aero_forces",
@@ -741,7 +742,15 @@ def aero_forces(u, v, alpha, c, deta, a_u, a_v, wing: Wing, C_t, rho, options: M
     m11 = 0.25 * math.pi * rho * b_t**2  # Eq. 3-18
     m22 = 0.25 * math.pi * rho * c**2  # Eq. 3-18
     CL, CD = force_coefficients(alpha, C_t, wing, options)  # Eqs. 3-33, 3-34 or the `coefficients` model
-    Gamma = -0.5 * CL * w_abs * c + 0.5 * wing.rotational_coefficient * deta * c**2  # Eq. 3-17, C_t sin 2α -> C_L
+    if options.rotational_force == "thin_airfoil":  # Eq. 3-17 from thin-airfoil theory (docs/MODEL.md §8)
+        lead = np.clip(-u / np.maximum(w_abs * ROTATION_EDGE_BAND, 1e-30), -1.0, 1.0)  # +1: leading edge first
+        x_lead = 0.5 - (0.5 - wing.rotation_axis) * lead  # axis from the edge that leads (mid-chord at u = 0)
+        Gamma_rot = -0.5 * (2.0 * math.pi * (0.75 - x_lead)) * deta * c**2  # dα/dη = +1: the sense of −½C_L|w|c
+    elif options.rotational_force == "thesis_printed":
+        Gamma_rot = 0.5 * wing.rotational_coefficient * deta * c**2  # Eq. 3-17 as printed
+    else:
+        raise ValueError(f"unknown rotational_force {options.rotational_force!r}")
+    Gamma = -0.5 * CL * w_abs * c + Gamma_rot  # Eq. 3-17, C_t sin 2α -> C_L
     F_y = (
         -rho * v * Gamma  # Eq. 3-13 (circulation)
         + (m22 * v * deta - m11 * a_u)  # Eq. 3-14 (added mass)
@@ -1105,7 +1114,9 @@ def evaluate(params, insect: Insect, flight: FlightCondition, options: ModelOpti
     # t̂ over the larger pair disc
     thrust = np.sum(np.stack([np.sum(res["force_aero_mean"] * results[0]["t_hat"], axis=-1) for res in results]), axis=0)
     disc_by_pair = by_pair("disc_area")
-    p_ideal = ideal_induced_power(thrust, common["rho"], np.max(disc_by_pair, axis=1))
+    air = -common["speed"] * d_hat  # V_a = −V d̂: Glauert's disc at the flight condition (Eq. M-7)
+    p_ideal = momentum.ideal_induced_power(thrust, np.max(disc_by_pair, axis=1), common["rho"], air @ air,
+                                           results[0]["t_hat"] @ air)
     out["ideal_induced_power_per_kg"] = p_ideal / m_insect
     out["induced_power_factor"] = induced_power_factor(p_aero * m_insect, p_ideal)
     out = {k: np.asarray(val, dtype=np.float64).reshape(P) for k, val in out.items()}

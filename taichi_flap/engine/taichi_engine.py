@@ -11,7 +11,8 @@ import sys
 import numpy as np
 
 from .. import model
-from ..model.cycle_means import cycle_mean, ideal_induced_power, induced_power_factor
+from ..model.cycle_means import cycle_mean, induced_power_factor
+from . import reference_momentum  # Eq. M-7 at the flight condition, written once (the reference's Glauert disc)
 from ..model.options import ARCHES, OPTION, PRECISIONS, history_element
 from ..model.parameters import FORM_FOURIER, FORM_PARAMETERS_14, PARAMETERS_14
 
@@ -85,7 +86,8 @@ class Engine:
             row[b.W_CT] = model.translational_coefficient(wing, options.induced_flow)  # Eq. 3-19 or M-0
             row[b.W_CD0] = wing.drag_coefficient_0
             row[b.W_CD90] = wing.drag_coefficient_90
-            row[b.W_CR] = wing.rotational_coefficient
+            row[b.W_CR], row[b.W_CR_REVERSED] = model.rotational_circulation_coefficients(
+                wing, options.rotational_force)  # Eq. 3-17 (docs/MODEL.md section 8)
             row[b.W_MU1] = wing.viscous_torque_mu1
             row[b.W_MU2] = wing.viscous_torque_mu2
             row[b.W_THICK] = wing.thickness
@@ -219,7 +221,9 @@ class Engine:
         stroke = np.max(state[:, :, :, b.M_PHI], axis=2) - np.min(state[:, :, :, b.M_PHI], axis=2)  # (P, n_pairs)
         disc = np.stack([model.disc_area(wing, stroke[:, w], options.disc_area)
                          for w, wing in enumerate(insect.pairs)], axis=1)
-        p_ideal = ideal_induced_power(thrust, flight.air_density, np.max(disc, axis=1))
+        d_y = 1.0 if options.flight_direction == "+y" else -1.0  # V_a = −V d̂ at the disc (Eq. M-7)
+        p_ideal = reference_momentum.ideal_induced_power(thrust, np.max(disc, axis=1), flight.air_density,
+                                                         flight.speed**2, -flight.speed * d_y * t_y)
         out["ideal_induced_power_per_kg"] = p_ideal / insect.body_mass
         out["induced_power_factor"] = induced_power_factor(out["power_aero_per_kg"] * insect.body_mass, p_ideal)
         out["disc_area_m2_by_pair"] = disc
