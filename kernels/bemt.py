@@ -18,6 +18,8 @@ INDUCTION_CONSTANTS).
 The structs are declared with the default float type of `ti.init` (REAL), so this module must be
 imported after `ti.init` (the engine does so and checks REAL).
 """
+from collections import namedtuple
+
 import taichi as ti
 
 from ..model.options import (ANGLE_OF_ATTACK_PRINTED, COEFFICIENT_TABLE_MAX_ROWS,
@@ -32,29 +34,36 @@ from ..model.parameters import (I_FLAPPING_AMPLITUDE, I_FLAPPING_MULTIPLIER_N, I
 
 MAX_PAIRS = 2
 # ---------------------------------------------------------------- array layouts (sizes derived)
+# Each layout is declared once, here, as its names in order: the structs below are built from these
+# tuples (`layout_struct`), the readers and writers loop over them under `ti.static`, and the engine
+# packs its arrays by name. The index constants are only for the single channels read by index.
 # wing_consts: one row per wing pair
-WING_CONSTANTS = ("span", "translational_coefficient", "drag_coefficient_0", "drag_coefficient_90",
-                  "rotational_coefficient", "viscous_torque_mu1", "viscous_torque_mu2", "thickness",
-                  "radius_of_gyration", "element_width")
-W_SPAN, W_CT, W_CD0, W_CD90, W_CR, W_MU1, W_MU2, W_THICK, W_R2, W_DR = range(len(WING_CONSTANTS))
+WING_CONSTANTS = ("span",
+                  "translational_coefficient",  # C_t of Eq. 3-33 (Eq. 3-19 or M-0)
+                  "drag_coefficient_0", "drag_coefficient_90",
+                  "rotational_coefficient",  # C_r of Eq. 3-17
+                  "viscous_torque_mu1", "viscous_torque_mu2", "thickness", "radius_of_gyration",
+                  "element_width")  # dr
 N_WING_CONSTS = len(WING_CONSTANTS)
 # consts: the flight constants, then the induction solve's
-FLIGHT_CONSTANTS = ("air_density", "flight_speed", "body_mass", "gravity", "wings_per_pair")
-INDUCTION_CONSTANTS = ("tolerance", "tolerance_floor", "initial", "limit")
-C_RHO, C_SPEED, C_BODY_MASS, C_GRAVITY, C_NWING, C_TOL, C_FLOOR, C_A0, C_ALIM = range(
-    len(FLIGHT_CONSTANTS) + len(INDUCTION_CONSTANTS))
+FLIGHT_CONSTANTS = ("air_density", "flight_speed", "body_mass", "gravity",
+                    "wings_per_pair")  # N_wing
+INDUCTION_CONSTANTS = ("tolerance", "tolerance_floor", "initial", "limit")  # 3.2.3: tolerance (floor), start, limiter
+N_FLIGHT_CONSTS = len(FLIGHT_CONSTANTS)
 N_CONSTS = len(FLIGHT_CONSTANTS) + len(INDUCTION_CONSTANTS)
 # opts: the code of each option in OPTION_SLOTS (names of taichi_flap/model/options.py), then RUN_SLOTS
 OPTION_SLOTS = ("induced_flow", "tip_loss", "frame_order", "angle_of_attack", "flight_direction",
-                "power_pairing", "wing_inertia", "pitch_phase_sign", "derivatives", "slipstream_coupling",
-                "coefficients")
+                "power_pairing", "wing_inertia",
+                "pitch_phase_sign",  # the code is the sign, +1 or -1
+                "derivatives", "slipstream_coupling",
+                "coefficients")  # the steady C_L, C_D model (force_coefficients)
 RUN_SLOTS = ("max_iterations", "history", "k75")  # induction sweeps, histories on (1/0), 75 % element
-(O_INDUCED, O_TIPLOSS, O_FRAME, O_ALPHA, O_DIRECTION, O_PAIRING, O_INERTIA, O_PITCHSIGN, O_DERIV,
- O_COUPLING, O_COEFFICIENTS, O_MAXIT, O_HISTORY, O_K75) = range(len(OPTION_SLOTS) + len(RUN_SLOTS))
+O_MAXIT, O_HISTORY, O_K75 = range(len(OPTION_SLOTS), len(OPTION_SLOTS) + len(RUN_SLOTS))
 N_OPTS = len(OPTION_SLOTS) + len(RUN_SLOTS)
 # steps, per (particle, step): the pair channels of each pair (pair w at offset PAIR_STRIDE * w) ...
 PAIR_CHANNELS = ("lift_to_weight", "thrust_to_weight", "power_aero_per_kg", "power_inertial_per_kg",
-                 "lift_force_aero", "drag_force_aero", "reference_speed", "side_force_aero")
+                 "lift_force_aero", "drag_force_aero", "reference_speed",
+                 "side_force_aero")  # signed N_wing F_y of the aerodynamic force, earth frame (Eq. M-7)
 P_LIFT, P_THRUST, P_PAERO, P_PINER, P_FZAERO, P_FYAERO, P_UREF, P_FYSIGNED = range(len(PAIR_CHANNELS))
 PAIR_STRIDE = len(PAIR_CHANNELS)
 N_PAIR_CHANNELS = MAX_PAIRS * PAIR_STRIDE
@@ -73,7 +82,7 @@ HIST_STRIDE = len(HIST_CHANNELS)
 N_HIST = MAX_PAIRS * HIST_STRIDE
 # momentum model (docs/MODEL.md 6b): per (particle, pair, step) state written by kernels/momentum.py
 # `momentum_flow_state` (per unit radius where it scales with r); the force pass reads the wing-frame
-# induced directions from it
+# induced directions from it. phi and beta are the stroke and stroke-plane angles.
 MSTATE_CHANNELS = ("v_y_per_r", "v_z_per_r", "v_y_flight", "v_z_flight", "cos_eta", "sin_eta", "eta", "deta",
                    "a_u_per_r", "a_v_per_r", "t_y", "t_z", "t_u", "t_v", "fore_t_y", "fore_t_z", "phi", "beta")
 (M_VY_R, M_VZ_R, M_VY_0, M_VZ_0, M_COS, M_SIN, M_ETA, M_DETA, M_AU_R, M_AV_R, M_TY, M_TZ, M_TU, M_TV, M_FY,
@@ -98,70 +107,48 @@ lanes_real = ti.types.vector(LANES, REAL)
 lanes_int = ti.types.vector(LANES, ti.i32)
 
 
-@ti.dataclass
-class Readings:
-    """The option codes (taichi_flap/model/options.py) of one run."""
-    induced_flow: ti.i32
-    tip_loss: ti.i32
-    frame_order: ti.i32
-    angle_of_attack: ti.i32
-    flight_direction: ti.i32
-    power_pairing: ti.i32
-    wing_inertia: ti.i32
-    pitch_phase_sign: ti.i32  # the code is the sign, +1 or -1
-    derivatives: ti.i32
-    slipstream_coupling: ti.i32
-    coefficients: ti.i32  # the steady C_L, C_D model (force_coefficients)
-
-    @ti.func
-    def direction_sign(self):
-        """+1 for flight along +y of the earth frame, -1 along -y (Eq. 3-12)."""
-        direction = -1.0
-        if self.flight_direction == ti.static(FLIGHT_DIRECTION_PLUS_Y):
-            direction = 1.0
-        return direction
-
-    @ti.func
-    def pitch_sign(self):
-        return 1.0 * self.pitch_phase_sign
+def layout_struct(name, names, dtype, doc, extra=None, methods=None):
+    """A ti.dataclass with one `dtype` member per name of a layout tuple, in the tuple's order (so
+    that the positional constructor reads an array row in that order), then the `extra` members;
+    `methods`: ti.funcs by name."""
+    namespace = {"__annotations__": {**dict.fromkeys(names, dtype), **(extra or {})}, "__doc__": doc}
+    namespace.update(methods or {})
+    return ti.dataclass(type(name, (), namespace))
 
 
-@ti.dataclass
-class FlightConstants:
-    air_density: REAL
-    flight_speed: REAL
-    body_mass: REAL
-    gravity: REAL
-    wings_per_pair: REAL  # N_wing
-
-    @ti.func
-    def weight(self):
-        return self.body_mass * self.gravity
+@ti.func
+def _direction_sign(self):
+    """+1 for flight along +y of the earth frame, -1 along -y (Eq. 3-12)."""
+    direction = -1.0
+    if self.flight_direction == ti.static(FLIGHT_DIRECTION_PLUS_Y):
+        direction = 1.0
+    return direction
 
 
-@ti.dataclass
-class InductionSettings:
-    """The fixed-point iteration of 3.2.3: relative tolerance (with its floor), start, limiter."""
-    tolerance: REAL
-    tolerance_floor: REAL
-    initial: REAL
-    limit: REAL
-    max_iterations: ti.i32
+@ti.func
+def _pitch_sign(self):
+    return 1.0 * self.pitch_phase_sign
 
 
-@ti.dataclass
-class WingConstants:
-    """One wing pair's constants (WING_CONSTANTS)."""
-    span: REAL
-    translational_coefficient: REAL  # C_t of Eq. 3-33
-    drag_coefficient_0: REAL
-    drag_coefficient_90: REAL
-    rotational_coefficient: REAL  # C_r of Eq. 3-17
-    viscous_torque_mu1: REAL
-    viscous_torque_mu2: REAL
-    thickness: REAL
-    radius_of_gyration: REAL
-    element_width: REAL  # dr
+@ti.func
+def _weight(self):
+    return self.body_mass * self.gravity
+
+
+Readings = layout_struct("Readings", OPTION_SLOTS, ti.i32, "The option codes (taichi_flap/model/options.py) of one run.",
+                         methods=dict(direction_sign=_direction_sign, pitch_sign=_pitch_sign))
+FlightConstants = layout_struct("FlightConstants", FLIGHT_CONSTANTS, REAL, "The flight constants of one run.",
+                                methods=dict(weight=_weight))
+InductionSettings = layout_struct(
+    "InductionSettings", INDUCTION_CONSTANTS, REAL,
+    "The fixed-point iteration of 3.2.3: relative tolerance (with its floor), start, limiter; sweeps.",
+    extra=dict(max_iterations=ti.i32))
+WingConstants = layout_struct("WingConstants", WING_CONSTANTS, REAL, "One wing pair's constants (WING_CONSTANTS).")
+StepResults = layout_struct("StepResults", PAIR_CHANNELS, REAL, "One pair's per-step channels (PAIR_CHANNELS).")
+InductionCounts = layout_struct("InductionCounts", COUNTERS, ti.i32,
+                                "The induction counters of one step, all pairs (COUNTERS).")
+MomentumState = layout_struct("MomentumState", MSTATE_CHANNELS, REAL,
+                              "One pair's momentum-model state at one step (MSTATE_CHANNELS).")
 
 
 @ti.dataclass
@@ -220,16 +207,19 @@ class InductionLanes:
 
 
 @ti.dataclass
-class StepResults:
-    """One pair's per-step channels (PAIR_CHANNELS)."""
-    lift_to_weight: REAL
-    thrust_to_weight: REAL
-    power_aero_per_kg: REAL
-    power_inertial_per_kg: REAL
-    lift_force_aero: REAL
-    drag_force_aero: REAL
-    reference_speed: REAL
-    side_force_aero: REAL  # signed N_wing F_y of the aerodynamic force, earth frame (Eq. M-7)
+class BladeFlow:
+    """The flow at one element-step: blade frame (u, v), wing frame (w_y, w_z), and the pitch eta
+    (the printed alpha = eta - psi needs it)."""
+    u: REAL
+    v: REAL
+    w_y: REAL
+    w_z: REAL
+    eta: REAL
+
+
+# compile-time groupings of kernel arguments (passed to ti.funcs as templates)
+Stations = namedtuple("Stations", "r chord mass_per_span")  # (n_pairs, n_span) each
+Recording = namedtuple("Recording", "history k75")  # the history array of particle 0 and its 75 % element
 
 
 @ti.dataclass
@@ -247,33 +237,34 @@ class SeriesLayout:
 
 @ti.func
 def read_readings(opts: ti.template()):
-    return Readings(induced_flow=opts[O_INDUCED], tip_loss=opts[O_TIPLOSS], frame_order=opts[O_FRAME],
-                    angle_of_attack=opts[O_ALPHA], flight_direction=opts[O_DIRECTION],
-                    power_pairing=opts[O_PAIRING], wing_inertia=opts[O_INERTIA],
-                    pitch_phase_sign=opts[O_PITCHSIGN], derivatives=opts[O_DERIV],
-                    slipstream_coupling=opts[O_COUPLING], coefficients=opts[O_COEFFICIENTS])
+    return Readings(*[opts[j] for j in ti.static(range(len(OPTION_SLOTS)))])
 
 
 @ti.func
 def read_flight(consts: ti.template()):
-    return FlightConstants(air_density=consts[C_RHO], flight_speed=consts[C_SPEED], body_mass=consts[C_BODY_MASS],
-                           gravity=consts[C_GRAVITY], wings_per_pair=consts[C_NWING])
+    return FlightConstants(*[consts[j] for j in ti.static(range(N_FLIGHT_CONSTS))])
 
 
 @ti.func
 def read_induction(consts: ti.template(), opts: ti.template()):
-    return InductionSettings(tolerance=consts[C_TOL], tolerance_floor=consts[C_FLOOR], initial=consts[C_A0],
-                             limit=consts[C_ALIM], max_iterations=opts[O_MAXIT])
+    return InductionSettings(*[consts[N_FLIGHT_CONSTS + j] for j in ti.static(range(len(INDUCTION_CONSTANTS)))],
+                             opts[O_MAXIT])
 
 
 @ti.func
 def read_wing(wing_consts: ti.template(), pair):
-    return WingConstants(
-        span=wing_consts[pair, W_SPAN], translational_coefficient=wing_consts[pair, W_CT],
-        drag_coefficient_0=wing_consts[pair, W_CD0], drag_coefficient_90=wing_consts[pair, W_CD90],
-        rotational_coefficient=wing_consts[pair, W_CR], viscous_torque_mu1=wing_consts[pair, W_MU1],
-        viscous_torque_mu2=wing_consts[pair, W_MU2], thickness=wing_consts[pair, W_THICK],
-        radius_of_gyration=wing_consts[pair, W_R2], element_width=wing_consts[pair, W_DR])
+    return WingConstants(*[wing_consts[pair, j] for j in ti.static(range(N_WING_CONSTS))])
+
+
+@ti.func
+def read_state(mstate: ti.template(), p, w, i):
+    return MomentumState(*[mstate[p, w, i, j] for j in ti.static(range(N_MSTATE))])
+
+
+@ti.func
+def write_state_channels(mstate: ti.template(), p, w, i, state):
+    for j in ti.static(range(N_MSTATE)):
+        mstate[p, w, i, j] = state[MSTATE_CHANNELS[j]]
 
 
 @ti.func
@@ -447,22 +438,23 @@ def wrap_half_pi(x):
 
 
 @ti.func
-def angle_of_attack(u, v, eta, w_y, w_z, mode):
+def angle_of_attack(flow, mode):
     # Eq. 3-28: velocity reading (default) or printed alpha = eta - psi
-    alpha = wrap_half_pi(ti.atan2(v, u))
+    alpha = wrap_half_pi(ti.atan2(flow.v, flow.u))
     if mode == ti.static(ANGLE_OF_ATTACK_PRINTED):
-        alpha = wrap_half_pi(eta - ti.atan2(w_z, w_y))
+        alpha = wrap_half_pi(flow.eta - ti.atan2(flow.w_z, flow.w_y))
     return alpha
 
 
 @ti.func
-def attack_terms(u, v, eta, w_y, w_z, mode):
-    """sin 2alpha, cos^2 alpha, sin^2 alpha. For the velocity reading they follow from (u, v)
-    without trigonometry (alpha = atan(v/u)); the printed reading needs alpha itself."""
+def attack_terms(flow, mode):
+    """sin 2alpha, cos^2 alpha, sin^2 alpha of the BladeFlow `flow`. For the velocity reading they
+    follow from (u, v) without trigonometry (alpha = atan(v/u)); the printed reading needs alpha."""
+    u, v = flow.u, flow.v
     q = u * u + v * v
     sin2, cos_sq, sin_sq = 0.0, 1.0, 0.0
     if mode == ti.static(ANGLE_OF_ATTACK_PRINTED):
-        alpha = angle_of_attack(u, v, eta, w_y, w_z, mode)
+        alpha = angle_of_attack(flow, mode)
         sin2, cos_sq, sin_sq = ti.sin(2.0 * alpha), ti.cos(alpha) ** 2, ti.sin(alpha) ** 2
     elif q > 0.0:
         sin2, cos_sq, sin_sq = 2.0 * u * v / q, u * u / q, v * v / q
@@ -475,17 +467,18 @@ coefficient_table_rows = ti.field(ti.i32, shape=())
 
 
 @ti.func
-def force_coefficients(u, v, eta, w_y, w_z, sin2, cos_sq, sin_sq, C_t, cd0, cd90, alpha_mode, model):
-    """Steady C_L, C_D of the `coefficients` model (docs/MODEL.md section 8) for the blade-frame flow
-    (u, v) with its sin 2alpha, cos^2 alpha, sin^2 alpha; C_L odd and C_D even in alpha. The fits
-    and the table need |alpha| itself (one atan2); the thesis and sinusoidal forms do not."""
-    C_L = C_t * sin2  # Eq. 3-33 (the induction applies its sign -s)
-    C_D = cd0 * cos_sq + cd90 * sin_sq  # Eq. 3-34
+def force_coefficients(flow, sin2, cos_sq, sin_sq, wing, readings):
+    """Steady C_L, C_D of the `coefficients` model (docs/MODEL.md section 8) for the BladeFlow `flow`
+    with its sin 2alpha, cos^2 alpha, sin^2 alpha; C_L odd and C_D even in alpha. The fits and the
+    table need |alpha| itself (one atan2); the thesis and sinusoidal forms do not."""
+    model = readings.coefficients
+    C_L = wing.translational_coefficient * sin2  # Eq. 3-33 (the induction applies its sign -s)
+    C_D = wing.drag_coefficient_0 * cos_sq + wing.drag_coefficient_90 * sin_sq  # Eq. 3-34
     if model == ti.static(COEFFICIENTS_SINUSOIDAL):  # the peer's forms
         C_L = SINUSOIDAL_LIFT * sin2
         C_D = SINUSOIDAL_DRAG[0] + SINUSOIDAL_DRAG[1] * sin_sq
     elif model == ti.static(COEFFICIENTS_DICKINSON_1999) or model == ti.static(COEFFICIENTS_TABLE):
-        alpha = angle_of_attack(u, v, eta, w_y, w_z, alpha_mode)
+        alpha = angle_of_attack(flow, readings.angle_of_attack)
         sign = 0.0
         if alpha > 0.0:
             sign = 1.0
@@ -557,15 +550,14 @@ def induction_update(a, ap, v_y, v_z, s, r_hat, sigma, kin, wing, flight, induct
         cos_psi = 1.0
     u = c_eta * w_y - s_eta * w_z
     v = s_eta * w_y + c_eta * w_z
+    flow = BladeFlow(u=u, v=v, w_y=w_y, w_z=w_z, eta=kin.eta)
     sin2, cos_sq, sin_sq = 0.0, 1.0, 0.0
     if alpha_mode == ti.static(ANGLE_OF_ATTACK_PRINTED):
-        sin2, cos_sq, sin_sq = attack_terms(u, v, kin.eta, w_y, w_z, alpha_mode)
+        sin2, cos_sq, sin_sq = attack_terms(flow, alpha_mode)
     elif h2 > 0.0:  # alpha = atan(v / u), u^2 + v^2 = h^2
         inv_h2 = inv_h * inv_h
         sin2, cos_sq, sin_sq = 2.0 * u * v * inv_h2, u * u * inv_h2, v * v * inv_h2
-    C_L, C_D = force_coefficients(u, v, kin.eta, w_y, w_z, sin2, cos_sq, sin_sq, wing.translational_coefficient,
-                                  wing.drag_coefficient_0, wing.drag_coefficient_90, alpha_mode,
-                                  readings.coefficients)  # Eqs. 3-33, 3-34 or the `coefficients` model
+    C_L, C_D = force_coefficients(flow, sin2, cos_sq, sin_sq, wing, readings)  # Eqs. 3-33, 3-34 or the model
     C_L = -s * C_L  # sign -s of Eq. 3-33 (3.2.3 step 4)
     C_y = C_L * sin_psi + C_D * cos_psi  # Eq. 3-32
     C_z = C_L * cos_psi - C_D * sin_psi
@@ -671,6 +663,32 @@ def solve_induction(flow, kin, wing, flight, induction, readings):
 
 
 @ti.func
+def stencil(i, n_time):
+    """The steps a, b, c of the finite differences at step i (Eqs. 3-9..3-11): i-1, i, i+1, and at
+    the ends of the grid the three first or last steps."""
+    ia, ib, ic = i - 1, i, i + 1
+    if i == 0:
+        ia, ib, ic = 0, 1, 2
+    elif i == n_time - 1:
+        ia, ib, ic = n_time - 3, n_time - 2, n_time - 1
+    return ia, ib, ic
+
+
+@ti.func
+def span_derivatives(phi, theta, dphi, dtheta, ddphi, ddtheta, beta, frame):
+    """Exact d e_hat/dt and d2 e_hat/dt2 (earth frame) from the angles and their exact rates:
+    omega x e and omega_dot x e + omega x (omega x e) in the stroke plane, rotated by R_beta^T."""
+    T0 = stroke_to_wing(phi, theta, frame)
+    e_sp = ti.Vector([T0[0, 0], T0[0, 1], T0[0, 2]])
+    om = wing_angular_velocity(phi, theta, dphi, dtheta, frame)
+    om_dot = wing_angular_acceleration(phi, theta, dphi, dtheta, ddphi, ddtheta, frame)
+    Rb_T = rotation_beta(beta).transpose()
+    de = Rb_T @ om.cross(e_sp)
+    dde = Rb_T @ (om_dot.cross(e_sp) + om.cross(om.cross(e_sp)))
+    return de, dde
+
+
+@ti.func
 def step_kinematics(parameters, i, n_time, readings):
     """Angles, rates and span-vector derivatives at time step i (Eqs. 3-4..3-11): a PairKinematics
     with the earth-frame fields filled (pair_kinematics adds the wing-frame ones).
@@ -696,11 +714,7 @@ def step_kinematics(parameters, i, n_time, readings):
     C_eta = parameters[I_PITCHING_SHAPE_C_ETA]
     dt = 1.0 / (f * (n_time - 1))
     t = i * dt
-    ia, ib, ic = i - 1, i, i + 1
-    if i == 0:
-        ia, ib, ic = 0, 1, 2
-    elif i == n_time - 1:
-        ia, ib, ic = n_time - 3, n_time - 2, n_time - 1
+    ia, ib, ic = stencil(i, n_time)
     ta, tb, tc = ia * dt, ib * dt, ic * dt
     phi = weaving_angle(t, f, phi_m, phi_0, ph_phi, K)
     theta = flapping_angle(t, f, theta_m, theta_0, ph_theta, N)
@@ -738,13 +752,7 @@ def step_kinematics(parameters, i, n_time, readings):
         dphi, ddphi = weaving_rates(t, f, phi_m, ph_phi, K)
         dtheta, ddtheta = flapping_rates(t, f, theta_m, ph_theta, N)
         deta, ddeta = pitching_rates(t, f, eta_m, ph_eta, C_eta, pitch_sign)
-        T0 = stroke_to_wing(phi, theta, frame)
-        e_sp = ti.Vector([T0[0, 0], T0[0, 1], T0[0, 2]])
-        om = wing_angular_velocity(phi, theta, dphi, dtheta, frame)
-        om_dot = wing_angular_acceleration(phi, theta, dphi, dtheta, ddphi, ddtheta, frame)
-        Rb_T = rotation_beta(beta).transpose()
-        de = Rb_T @ om.cross(e_sp)
-        dde = Rb_T @ (om_dot.cross(e_sp) + om.cross(om.cross(e_sp)))
+        de, dde = span_derivatives(phi, theta, dphi, dtheta, ddphi, ddtheta, beta, frame)
     return PairKinematics(frequency=f, beta=beta, phi=phi, theta=theta, eta=eta, dphi=dphi, dtheta=dtheta, deta=deta,
                           ddeta=ddeta, e_hat=e_hat, span_velocity=de, span_acceleration=dde)
 
@@ -763,11 +771,7 @@ def series_kinematics(kinematic_parameters, params: ti.template(), series, i, n_
     de = ti.Vector([0.0, 0.0, 0.0])
     dde = ti.Vector([0.0, 0.0, 0.0])
     if readings.derivatives == ti.static(DERIVATIVES_FINITE_DIFFERENCE):
-        ia, ib, ic = i - 1, i, i + 1
-        if i == 0:
-            ia, ib, ic = 0, 1, 2
-        elif i == n_time - 1:
-            ia, ib, ic = n_time - 3, n_time - 2, n_time - 1
+        ia, ib, ic = stencil(i, n_time)
         phi_a, _, _, th_a, _, _, et_a, _, _ = series_angles(params, series, ia * dt, f)
         phi_b, _, _, th_b, _, _, et_b, _, _ = series_angles(params, series, ib * dt, f)
         phi_c, _, _, th_c, _, _, et_c, _, _ = series_angles(params, series, ic * dt, f)
@@ -786,13 +790,7 @@ def series_kinematics(kinematic_parameters, params: ti.template(), series, i, n_
         ddeta = (et_a - 2.0 * et_b + et_c) / (dt * dt)
         dde = (e_a - 2.0 * e_b + e_c) / (dt * dt)
     else:
-        T0 = stroke_to_wing(phi, theta, frame)
-        e_sp = ti.Vector([T0[0, 0], T0[0, 1], T0[0, 2]])
-        om = wing_angular_velocity(phi, theta, dphi, dtheta, frame)
-        om_dot = wing_angular_acceleration(phi, theta, dphi, dtheta, ddphi, ddtheta, frame)
-        Rb_T = rotation_beta(beta).transpose()
-        de = Rb_T @ om.cross(e_sp)
-        dde = Rb_T @ (om_dot.cross(e_sp) + om.cross(om.cross(e_sp)))
+        de, dde = span_derivatives(phi, theta, dphi, dtheta, ddphi, ddtheta, beta, frame)
     return PairKinematics(frequency=f, beta=beta, phi=phi, theta=theta, eta=eta, dphi=dphi, dtheta=dtheta, deta=deta,
                           ddeta=ddeta, e_hat=e_hat, span_velocity=de, span_acceleration=dde)
 
@@ -847,10 +845,21 @@ def element_lanes(r: ti.template(), chord: ti.template(), pair, k0, n_span, vz_f
 
 
 @ti.func
-def aero_blade_force(u, v, C_L, C_D, speed, c, deta, a_u, a_v, C_r, m11, m22, rho):
-    """Aerodynamic force per unit span in the blade frame (F_y, F_z): circulation (Eqs. 3-13,
+def added_masses(c, wing, flight):
+    """m11, m22 of Eq. 3-18 for an element of chord c."""
+    rho, b_t = flight.air_density, wing.thickness
+    return 0.25 * PI * rho * b_t * b_t, 0.25 * PI * rho * c * c
+
+
+@ti.func
+def aero_blade_force(flow, speed, C_L, C_D, c, deta, a_u, a_v, wing, flight):
+    """Aerodynamic force per unit span in the blade frame (F_y, F_z) of an element of chord c in the
+    BladeFlow `flow` (|w| = speed, blade-frame acceleration a_u, a_v): circulation (Eqs. 3-13,
     3-17), added mass (Eq. 3-14) and viscous drag (Eqs. 3-16, 3-34), with the steady C_L, C_D of
     `force_coefficients` (the thesis's C_t sin 2alpha and Eq. 3-34, or another coefficient model)."""
+    u, v = flow.u, flow.v
+    rho, C_r = flight.air_density, wing.rotational_coefficient
+    m11, m22 = added_masses(c, wing, flight)
     gamma = -0.5 * C_L * speed * c + 0.5 * C_r * deta * c * c  # Eq. 3-17 with C_t sin 2alpha -> C_L
     drag = 0.5 * rho * c * C_D * speed
     F_y = -rho * v * gamma + (m22 * v * deta - m11 * a_u) - drag * u  # Eqs. 3-13, 3-14, 3-16
@@ -865,11 +874,9 @@ def element_loads(rk, c, m_el, v_y, v_z, a, ap, dw_y, dw_z, kin, wing, flight, r
     velocity dw_y, dw_z and a = a' = 0 (Eq. M-6).
 
     Returns the aerodynamic and inertial forces per element (wing frame, x dr), the pitching
-    torque (x dr), |w| and the flow (u, v, w_y, w_z), from which the histories take alpha and psi
+    torque (x dr), |w| and the BladeFlow, from which the histories take alpha and psi
     (computed only where they are recorded)."""
     rho = flight.air_density
-    C_t, C_r = wing.translational_coefficient, wing.rotational_coefficient
-    cd0, cd90 = wing.drag_coefficient_0, wing.drag_coefficient_90
     b_t, dr = wing.thickness, wing.element_width
     c_eta, s_eta, deta, ddeta = kin.cos_eta, kin.sin_eta, kin.deta, kin.ddeta
     q_de, q_dde = kin.flap_velocity, kin.flap_acceleration
@@ -877,18 +884,17 @@ def element_loads(rk, c, m_el, v_y, v_z, a, ap, dw_y, dw_z, kin, wing, flight, r
     w_z = v_z * (1.0 + a) + dw_z
     u = c_eta * w_y - s_eta * w_z  # blade frame, V_eta = R_eta V_phi
     v = s_eta * w_y + c_eta * w_z
-    sin2, cos_sq, sin_sq = attack_terms(u, v, kin.eta, w_y, w_z, readings.angle_of_attack)
+    flow = BladeFlow(u=u, v=v, w_y=w_y, w_z=w_z, eta=kin.eta)
+    sin2, cos_sq, sin_sq = attack_terms(flow, readings.angle_of_attack)
     speed = ti.sqrt(u * u + v * v)
-    C_L, C_D = force_coefficients(u, v, kin.eta, w_y, w_z, sin2, cos_sq, sin_sq, C_t, cd0, cd90,
-                                  readings.angle_of_attack, readings.coefficients)  # Eqs. 3-33, 3-34 or the model
-    m11 = 0.25 * PI * rho * b_t * b_t  # Eq. 3-18
-    m22 = 0.25 * PI * rho * c * c
+    C_L, C_D = force_coefficients(flow, sin2, cos_sq, sin_sq, wing, readings)  # Eqs. 3-33, 3-34 or the model
+    m11, m22 = added_masses(c, wing, flight)  # Eq. 3-18
     I_a = PI * rho * (c * c + b_t * b_t) ** 2 / 128.0
     acc_y = rk * q_dde[1]
     acc_z = rk * q_dde[2]
     a_u = c_eta * acc_y - s_eta * acc_z
     a_v = s_eta * acc_y + c_eta * acc_z
-    F_y, F_z = aero_blade_force(u, v, C_L, C_D, speed, c, deta, a_u, a_v, C_r, m11, m22, rho)
+    F_y, F_z = aero_blade_force(flow, speed, C_L, C_D, c, deta, a_u, a_v, wing, flight)
     F_aero = ti.Vector([0.0, c_eta * F_y + s_eta * F_z, -s_eta * F_y + c_eta * F_z]) * dr  # R_eta^T
     visc_rate = wing.viscous_torque_mu1 * kin.frequency + wing.viscous_torque_mu2 * ti.abs(deta)
     torque = ((m11 - m22) * u * v - I_a * ddeta - PI / 16.0 * rho * c ** 4 * visc_rate * deta) * dr  # Eq. 3-22
@@ -900,7 +906,7 @@ def element_loads(rk, c, m_el, v_y, v_z, a, ap, dw_y, dw_z, kin, wing, flight, r
         Fi_y = m_el * v_f * deta
         Fi_z = -m_el * u_f * deta
         F_iner = ti.Vector([0.0, c_eta * Fi_y + s_eta * Fi_z, -s_eta * Fi_y + c_eta * Fi_z]) * dr
-    return F_aero, F_iner, torque, speed, ti.Vector([u, v, w_y, w_z])
+    return F_aero, F_iner, torque, speed, flow
 
 
 @ti.func
@@ -953,67 +959,62 @@ def no_induction():
 
 
 @ti.func
-def pair_span_block(r: ti.template(), chord: ti.template(), mass_per_span: ti.template(), history: ti.template(),
-                    pair, k0, n_span, i, vz_factor, dw_y, dw_z, kin, wing, flight, induction, readings, record, k75,
-                    sums, counts):
+def pair_span_block(stations: ti.template(), recording: ti.template(), record, pair, k0, i, vz_factor, dw_y, dw_z,
+                    kin, wing, flight, induction, readings, sums, counts):
     """Span elements k0 .. k0 + LANES - 1 of one pair at step i: induction solve (all lanes
     together), element forces, added to the pair's span sums in increasing k. Returns the sums,
-    the counters and the lanes' axial induction, which the hindwing takes (Eq. 3-44). dw_y, dw_z:
+    the InductionCounts and the lanes' axial induction, which the hindwing takes (Eq. 3-44).
+    stations: the Stations arrays; recording: the Recording (histories where `record`); dw_y, dw_z:
     the momentum model's induced velocity of the lanes, wing frame (Eq. M-6; zero otherwise)."""
-    flow = element_lanes(r, chord, pair, k0, n_span, vz_factor, kin, wing, flight)
+    n_span = stations.r.shape[1]
+    flow = element_lanes(stations.r, stations.chord, pair, k0, n_span, vz_factor, kin, wing, flight)
     ind = no_induction()
     if readings.induced_flow == ti.static(INDUCED_FLOW_THESIS):
         ind = solve_induction(flow, kin, wing, flight, induction, readings)
     for l in ti.static(range(LANES)):
         k = k0 + l
         if k < n_span:
-            rk = r[pair, k]
+            rk = stations.r[pair, k]
             Fa, Fi, tq, speed, element_flow = element_loads(
-                rk, chord[pair, k], mass_per_span[pair, k], flow.v_y[l], flow.v_z[l], ind.a[l], ind.a_prime[l],
-                dw_y[l], dw_z[l], kin, wing, flight, readings)
+                rk, stations.chord[pair, k], stations.mass_per_span[pair, k], flow.v_y[l], flow.v_z[l], ind.a[l],
+                ind.a_prime[l], dw_y[l], dw_z[l], kin, wing, flight, readings)
             sums.aero_force += Fa
             sums.aero_force_moment += rk * Fa
             sums.inertial_force += Fi
             sums.inertial_force_moment += rk * Fi
             sums.pitching_torque += tq
-            counts = count_element(counts, ind.iterations[l], ind.converged[l], ind.limited[l], ind.degenerate[l],
-                                   ind.sweeps[l])
-            if record and k == k75:
-                record_element(history, i, pair * HIST_STRIDE, element_flow, kin.eta, readings.angle_of_attack,
+            counts = count_element(counts, ind, l)
+            if record and k == recording.k75:
+                record_element(recording.history, i, pair * HIST_STRIDE, element_flow, readings.angle_of_attack,
                                speed, ind.a[l], ind.a_prime[l])
     return sums, counts, ind.a
 
 
 @ti.func
-def count_element(counts, iterations, converged, limited, degenerate, sweeps):
-    """Induction counters (COUNTERS: iterations, max iterations, not converged, limited, degenerate,
-    sweeps)."""
-    return ti.Vector([counts[0] + iterations, ti.max(counts[1], iterations), counts[2] + 1 - converged,
-                      counts[3] + limited, counts[4] + degenerate, counts[5] + sweeps])
+def count_element(counts, ind, l: ti.template()):
+    """The InductionCounts `counts` with lane l of the InductionLanes `ind` added."""
+    return InductionCounts(iterations=counts.iterations + ind.iterations[l],
+                           max_iterations=ti.max(counts.max_iterations, ind.iterations[l]),
+                           not_converged=counts.not_converged + 1 - ind.converged[l],
+                           limited=counts.limited + ind.limited[l], degenerate=counts.degenerate + ind.degenerate[l],
+                           sweeps=counts.sweeps + ind.sweeps[l])
 
 
 @ti.func
-def record_element(history: ti.template(), i, offset, flow, eta, alpha_mode, speed, a, ap):
-    """The 75 %-span histories of one pair: alpha, |w|, a, a', psi (flow = u, v, w_y, w_z)."""
-    history[i, offset + H_ALPHA] = angle_of_attack(flow[0], flow[1], eta, flow[2], flow[3], alpha_mode)
+def record_element(history: ti.template(), i, offset, flow, alpha_mode, speed, a, ap):
+    """The 75 %-span histories of one pair: alpha, |w|, a, a', psi (flow: the BladeFlow)."""
+    history[i, offset + H_ALPHA] = angle_of_attack(flow, alpha_mode)
     history[i, offset + H_WREL] = speed
     history[i, offset + H_A] = a
     history[i, offset + H_AP] = ap
-    history[i, offset + H_PSI] = ti.atan2(flow[3], ti.abs(flow[2]))
+    history[i, offset + H_PSI] = ti.atan2(flow.w_z, ti.abs(flow.w_y))
 
 
 @ti.func
 def record_step(steps: ti.template(), history: ti.template(), p, i, pair, results, kin, with_history):
     """Write one pair's per-step results (and, for particle 0, its tip path and angles)."""
-    o = pair * PAIR_STRIDE
-    steps[p, i, o + P_LIFT] = results.lift_to_weight
-    steps[p, i, o + P_THRUST] = results.thrust_to_weight
-    steps[p, i, o + P_PAERO] = results.power_aero_per_kg
-    steps[p, i, o + P_PINER] = results.power_inertial_per_kg
-    steps[p, i, o + P_FZAERO] = results.lift_force_aero
-    steps[p, i, o + P_FYAERO] = results.drag_force_aero
-    steps[p, i, o + P_UREF] = results.reference_speed
-    steps[p, i, o + P_FYSIGNED] = results.side_force_aero
+    for j in ti.static(range(PAIR_STRIDE)):
+        steps[p, i, pair * PAIR_STRIDE + j] = results[PAIR_CHANNELS[j]]
     if with_history == ti.static(ON) and p == 0:
         h = pair * HIST_STRIDE
         angles = ti.Vector([kin.phi, kin.theta, kin.eta])
@@ -1027,6 +1028,16 @@ def zero_sums():
     zero = ti.Vector([0.0, 0.0, 0.0])
     return SpanSums(aero_force=zero, aero_force_moment=zero, inertial_force=zero, inertial_force_moment=zero,
                     pitching_torque=0.0)
+
+
+@ti.func
+def trapezoid_weight(i, n_time):
+    """Weight of step i in the trapezoidal cycle mean over the n_time steps of one cycle (docs/MODEL.md
+    section 11), the mean being the weighted sum / (n_time - 1): 1/2 at the two ends, 1 between."""
+    w = 1.0
+    if i == 0 or i == n_time - 1:
+        w = 0.5
+    return w
 
 
 # ---------------------------------------------------------------- the swarm kernel
@@ -1050,6 +1061,8 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
     induction = read_induction(consts, opts)
     with_history = opts[O_HISTORY]
     k75 = opts[O_K75]
+    stations = ti.static(Stations(r, chord, mass_per_span))
+    recording = ti.static(Recording(history, k75))
     for idx in range(n_particles * n_time):  # parallel over (particle x time step)
         p = idx // n_time
         i = idx % n_time
@@ -1065,7 +1078,7 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
         # --- span integrals, accumulated in registers (wing frame), per pair; LANES elements at a time
         fore_sums = zero_sums()
         hind_sums = zero_sums()
-        counts = ti.Vector([0, 0, 0, 0, 0, 0])
+        counts = InductionCounts()
         record = with_history == ti.static(ON) and p == 0
         ones = lanes(1.0)
         for kb in range((n_span + LANES - 1) // LANES):
@@ -1084,16 +1097,16 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
                             wake = wake_factor * v_fore  # Eq. M-8
                         hind_dw_y[l] = v_hind * mstate[p, 1, i, M_TY] + wake * mstate[p, 1, i, M_FY]
                         hind_dw_z[l] = v_hind * mstate[p, 1, i, M_TZ] + wake * mstate[p, 1, i, M_FZ]
-            fore_sums, counts, a_fore = pair_span_block(
-                r, chord, mass_per_span, history, 0, k0, n_span, i, ones, fore_dw_y, fore_dw_z, fore, fore_wing,
-                flight, induction, readings, record, k75, fore_sums, counts)
+            fore_sums, counts, a_fore = pair_span_block(stations, recording, record, 0, k0, i, ones, fore_dw_y,
+                                                        fore_dw_z, fore, fore_wing, flight, induction, readings,
+                                                        fore_sums, counts)
             if ti.static(n_pairs == 2):
                 vz_factor = ones
                 if readings.slipstream_coupling == ti.static(ON):
                     vz_factor = ones + a_fore  # forewing's axial induction at the same r/R (Eq. 3-44)
-                hind_sums, counts, a_hind = pair_span_block(
-                    r, chord, mass_per_span, history, 1, k0, n_span, i, vz_factor, hind_dw_y, hind_dw_z, hind,
-                    hind_wing, flight, induction, readings, record, k75, hind_sums, counts)
+                hind_sums, counts, a_hind = pair_span_block(stations, recording, record, 1, k0, i, vz_factor,
+                                                            hind_dw_y, hind_dw_z, hind, hind_wing, flight, induction,
+                                                            readings, hind_sums, counts)
         # --- per pair: back to the stroke plane and earth; moments and power
         record_step(steps, history, p, i, 0, pair_step_results(
             fore_parameters, i, n_time, fore_sums, fore_wing, flight, readings, fore_form, params, fore_series),
@@ -1103,7 +1116,7 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
                 hind_parameters, i, n_time, hind_sums, hind_wing, flight, readings, hind_form, params, hind_series),
                 hind, with_history)
         for j in ti.static(range(N_COUNTERS)):
-            steps[p, i, S_ITER + j] = counts[j]
+            steps[p, i, S_ITER + j] = counts[COUNTERS[j]]
 
 
 @ti.kernel
@@ -1117,9 +1130,7 @@ def reduce_cycle(steps: ti.types.ndarray(), negative_power: ti.i32, out: ti.type
         n_iter, n_nc, n_lim, n_deg, n_sw = 0.0, 0.0, 0.0, 0.0, 0.0
         max_it = 0.0
         for i in range(n_time):
-            w = 1.0
-            if i == 0 or i == n_time - 1:
-                w = 0.5
+            w = trapezoid_weight(i, n_time)
             for ch in ti.static(range(N_PAIR_CHANNELS)):
                 x = steps[p, i, ch]
                 if ti.static(ch % PAIR_STRIDE == P_PAERO or ch % PAIR_STRIDE == P_PINER):

@@ -10,23 +10,38 @@ pass of `bemt.evaluate_swarm`:
    the steps serving the LANES annuli (each lane follows the scalar solve exactly).
 
 The force pass then takes v_k with everything else as for the other induced-flow readings.
-Pure numerics; the layout of the state channels is bemt.M_*.
+Pure numerics; the layout of the state channels is bemt.MSTATE_CHANNELS (bemt.MomentumState).
 """
 import taichi as ti
 
 from ..model.options import DISC_AREA_FULL, INDUCED_DIRECTION_STROKE_NORMAL, ON
-from .bemt import (LANES, M_AU_R, M_AV_R, M_BETA, M_COS, M_DETA, M_ETA, M_FY, M_FZ, M_PHI, M_SIN, M_TU,
-    M_TV, M_TY, M_TZ, M_VY_0, M_VY_R, M_VZ_0, M_VZ_R, O_ALPHA, O_COEFFICIENTS, O_TIPLOSS, PI,
-    aero_blade_force, attack_terms, force_coefficients, earth_to_wing, lanes, pair_kinematics, read_flight,
-    read_pair_parameters, read_readings, read_wing)
+from .bemt import (LANES, PI, BladeFlow, MomentumState, aero_blade_force, attack_terms, earth_to_wing,
+    force_coefficients, lanes, lanes_int, lanes_real, pair_kinematics, read_flight, read_pair_parameters,
+    read_readings, read_state, read_wing, trapezoid_weight, write_state_channels)
 
 # Momentum settings passed to momentum_solve (mconsts)
 MOMENTUM_CONSTANTS = ("wake_factor", "tolerance", "max_iterations", "disc_area", "induced_direction")
 MC_WAKE, MC_TOL, MC_MAXIT, MC_DISC, MC_DIRECTION = range(len(MOMENTUM_CONSTANTS))
 N_MCONSTS = len(MOMENTUM_CONSTANTS)
-# the ends of the bracket in the inflow angle, (pi/2)(1 - 1e-6) (as taichi_flap.engine.reference_momentum.BRACKET;
+# the ends of the bracket in the inflow angle psi, (pi/2)(1 - 1e-6) (as taichi_flap.engine.reference_momentum.BRACKET;
 # below pi/2 also in float32)
 BRACKET = 0.5 * PI * (1.0 - 1e-6)
+
+
+@ti.dataclass
+class AnnulusLanes:
+    """LANES annuli of one pair: radius rk, chord c, r/R, disc area dA (Eq. M-1), the RMS speed U
+    through still air (Eq. M-4), |V_a|^2 and V_a . t̂ of the air the annulus sees (Eq. M-2), the
+    forewing's wake ext along its t̂ (Eq. M-8) and which lanes hold an annulus."""
+    rk: lanes_real
+    c: lanes_real
+    r_hat: lanes_real
+    area: lanes_real
+    U: lanes_real
+    air_sq: lanes_real
+    air_dot_t: lanes_real
+    ext: lanes_real
+    valid: lanes_int
 
 
 @ti.func
@@ -68,91 +83,70 @@ def write_state(mstate: ti.template(), p, w, i, kin, fore_beta, direction, readi
     c_eta, s_eta = kin.cos_eta, kin.sin_eta
     t_w = Q @ induced_direction(kin.beta, direction)  # Eq. M-6
     t_fore = Q @ induced_direction(fore_beta, direction)  # the forewing's t̂ (Eq. M-8)
-    mstate[p, w, i, M_VY_R] = kin.flap_velocity[1]
-    mstate[p, w, i, M_VZ_R] = kin.flap_velocity[2]
-    mstate[p, w, i, M_VY_0] = kin.flight_velocity[1]
-    mstate[p, w, i, M_VZ_0] = kin.flight_velocity[2]
-    mstate[p, w, i, M_COS] = c_eta
-    mstate[p, w, i, M_SIN] = s_eta
-    mstate[p, w, i, M_ETA] = kin.eta
-    mstate[p, w, i, M_DETA] = kin.deta
     acc = kin.flap_acceleration
-    mstate[p, w, i, M_AU_R] = c_eta * acc[1] - s_eta * acc[2]  # a_u / r (NOTES 7)
-    mstate[p, w, i, M_AV_R] = s_eta * acc[1] + c_eta * acc[2]
-    mstate[p, w, i, M_TY] = t_w[1]
-    mstate[p, w, i, M_TZ] = t_w[2]
-    mstate[p, w, i, M_TU] = c_eta * t_w[1] - s_eta * t_w[2]  # rows 2, 3 of R_eta Q t̂
-    mstate[p, w, i, M_TV] = s_eta * t_w[1] + c_eta * t_w[2]
-    mstate[p, w, i, M_FY] = t_fore[1]
-    mstate[p, w, i, M_FZ] = t_fore[2]
-    mstate[p, w, i, M_PHI] = kin.phi
-    mstate[p, w, i, M_BETA] = kin.beta
+    write_state_channels(mstate, p, w, i, MomentumState(
+        v_y_per_r=kin.flap_velocity[1], v_z_per_r=kin.flap_velocity[2],
+        v_y_flight=kin.flight_velocity[1], v_z_flight=kin.flight_velocity[2],
+        cos_eta=c_eta, sin_eta=s_eta, eta=kin.eta, deta=kin.deta,
+        a_u_per_r=c_eta * acc[1] - s_eta * acc[2], a_v_per_r=s_eta * acc[1] + c_eta * acc[2],  # a_u / r (NOTES 7)
+        t_y=t_w[1], t_z=t_w[2],
+        t_u=c_eta * t_w[1] - s_eta * t_w[2], t_v=s_eta * t_w[1] + c_eta * t_w[2],  # rows 2, 3 of R_eta Q t̂
+        fore_t_y=t_fore[1], fore_t_z=t_fore[2], phi=kin.phi, beta=kin.beta))
 
 
 @ti.func
-def tip_loss_factor(r_hat, sin_phi, n_wing):
-    """Prandtl's F of Eq. M-4; 1 where sin phi = 0."""
+def tip_loss_factor(r_hat, sin_psi, n_wing):
+    """Prandtl's F of Eq. M-4; 1 where sin psi = 0."""
     F = 1.0
-    s = ti.abs(sin_phi)
+    s = ti.abs(sin_psi)
     if s > 0.0:
         F = 2.0 / PI * ti.acos(ti.exp(-0.5 * n_wing * (1.0 - r_hat) / (r_hat * s)))
     return F
 
 
 @ti.func
-def blade_thrust(mstate: ti.template(), p, w, n_time, rk, c, v, ext, wing, rho, n_wing, alpha_mode,
-                 coefficients):
-    """Cycle-mean blade-element force along t̂ of LANES annuli (radius rk, chord c, induced velocity
-    v, forewing wake ext along the forewing's t̂: LANES-vectors), both wings (Eq. M-2). One pass over
-    the stored steps serves all lanes; each lane's sum is the scalar one."""
-    C_t, C_r = wing.translational_coefficient, wing.rotational_coefficient
-    cd0, cd90 = wing.drag_coefficient_0, wing.drag_coefficient_90
-    b_t = wing.thickness
-    m11 = 0.25 * PI * rho * b_t * b_t  # Eq. 3-18
+def blade_thrust(mstate: ti.template(), p, w, n_time, annuli, v, wing, flight, readings):
+    """Cycle-mean blade-element force along t̂ of the AnnulusLanes `annuli` with induced velocity v
+    (a LANES-vector; the forewing wake annuli.ext along the forewing's t̂), both wings (Eq. M-2).
+    One pass over the stored steps serves all lanes; each lane's sum is the scalar one."""
+    rk, c, ext = annuli.rk, annuli.c, annuli.ext
     acc = lanes(0.0)
     for i in range(n_time):
-        vy_r, vz_r = mstate[p, w, i, M_VY_R], mstate[p, w, i, M_VZ_R]
-        vy_0, vz_0 = mstate[p, w, i, M_VY_0], mstate[p, w, i, M_VZ_0]
-        t_y, t_z = mstate[p, w, i, M_TY], mstate[p, w, i, M_TZ]
-        f_y, f_z = mstate[p, w, i, M_FY], mstate[p, w, i, M_FZ]
-        c_eta, s_eta, eta = mstate[p, w, i, M_COS], mstate[p, w, i, M_SIN], mstate[p, w, i, M_ETA]
-        deta, au_r, av_r = mstate[p, w, i, M_DETA], mstate[p, w, i, M_AU_R], mstate[p, w, i, M_AV_R]
-        t_u, t_v = mstate[p, w, i, M_TU], mstate[p, w, i, M_TV]
-        weight = 1.0
-        if i == 0 or i == n_time - 1:
-            weight = 0.5  # trapezoidal cycle mean (docs/MODEL.md section 11)
+        st = read_state(mstate, p, w, i)
+        weight = trapezoid_weight(i, n_time)  # trapezoidal cycle mean (docs/MODEL.md section 11)
         for l in ti.static(range(LANES)):
-            w_y = rk[l] * vy_r + vy_0 + v[l] * t_y + ext[l] * f_y  # Eq. M-6
-            w_z = rk[l] * vz_r + vz_0 + v[l] * t_z + ext[l] * f_z
-            u = c_eta * w_y - s_eta * w_z
-            vv = s_eta * w_y + c_eta * w_z
-            sin2, cos_sq, sin_sq = attack_terms(u, vv, eta, w_y, w_z, alpha_mode)
+            w_y = rk[l] * st.v_y_per_r + st.v_y_flight + v[l] * st.t_y + ext[l] * st.fore_t_y  # Eq. M-6
+            w_z = rk[l] * st.v_z_per_r + st.v_z_flight + v[l] * st.t_z + ext[l] * st.fore_t_z
+            u = st.cos_eta * w_y - st.sin_eta * w_z
+            vv = st.sin_eta * w_y + st.cos_eta * w_z
+            flow = BladeFlow(u=u, v=vv, w_y=w_y, w_z=w_z, eta=st.eta)
+            sin2, cos_sq, sin_sq = attack_terms(flow, readings.angle_of_attack)
             speed = ti.sqrt(u * u + vv * vv)
-            m22 = 0.25 * PI * rho * c[l] * c[l]
-            C_L, C_D = force_coefficients(u, vv, eta, w_y, w_z, sin2, cos_sq, sin_sq, C_t, cd0, cd90, alpha_mode,
-                                          coefficients)  # Eqs. 3-33, 3-34 or the `coefficients` model
-            F_y, F_z = aero_blade_force(u, vv, C_L, C_D, speed, c[l], deta, rk[l] * au_r, rk[l] * av_r, C_r, m11, m22,
-                                        rho)
-            acc[l] += weight * (F_y * t_u + F_z * t_v)
-    return n_wing * wing.element_width * acc / (n_time - 1)
+            C_L, C_D = force_coefficients(flow, sin2, cos_sq, sin_sq, wing, readings)  # Eqs. 3-33, 3-34 or the model
+            F_y, F_z = aero_blade_force(flow, speed, C_L, C_D, c[l], st.deta, rk[l] * st.a_u_per_r,
+                                        rk[l] * st.a_v_per_r, wing, flight)
+            acc[l] += weight * (F_y * st.t_u + F_z * st.t_v)
+    return flight.wings_per_pair * wing.element_width * acc / (n_time - 1)
 
 
 @ti.func
-def annulus_residuals(mstate: ti.template(), p, w, n_time, rk, c, r_hat, area, U, air_sq, air_dot_t, ext, phi, wing,
-                      rho, n_wing, alpha_mode, coefficients, with_tip_loss):
-    """g(phi) of Eq. M-3 for LANES annuli: (T_BE - T_mom) cos^2 phi / (rho dA U^2), v = U tan phi."""
+def annulus_residuals(mstate: ti.template(), p, w, n_time, annuli, psi, wing, flight, readings):
+    """g(psi) of Eq. M-3 for the AnnulusLanes `annuli` at inflow angles psi (a LANES-vector):
+    (T_BE - T_mom) cos^2 psi / (rho dA U^2), v = U tan psi."""
+    rho, n_wing = flight.air_density, flight.wings_per_pair
+    U, area, air_sq, air_dot_t = annuli.U, annuli.area, annuli.air_sq, annuli.air_dot_t
     v = lanes(0.0)
     for l in ti.static(range(LANES)):
-        v[l] = U[l] * ti.tan(phi[l])
-    t_be = blade_thrust(mstate, p, w, n_time, rk, c, v, ext, wing, rho, n_wing, alpha_mode, coefficients)
+        v[l] = U[l] * ti.tan(psi[l])
+    t_be = blade_thrust(mstate, p, w, n_time, annuli, v, wing, flight, readings)
     g = lanes(0.0)
     for l in ti.static(range(LANES)):
         F = 1.0
-        if with_tip_loss == ti.static(ON):
-            F = tip_loss_factor(r_hat[l], ti.sin(phi[l]), n_wing)  # Eq. M-4
+        if readings.tip_loss == ti.static(ON):
+            F = tip_loss_factor(annuli.r_hat[l], ti.sin(psi[l]), n_wing)  # Eq. M-4
         speed = ti.sqrt(ti.max(air_sq[l] - 2.0 * v[l] * air_dot_t[l] + v[l] * v[l], 0.0))
         t_mom = 2.0 * rho * area[l] * F * v[l] * speed  # Eq. M-2
-        g[l] = (t_be[l] - t_mom) * ti.cos(phi[l]) ** 2 / (rho * area[l] * U[l] * U[l])
+        g[l] = (t_be[l] - t_mom) * ti.cos(psi[l]) ** 2 / (rho * area[l] * U[l] * U[l])
     return g
 
 
@@ -161,24 +155,24 @@ AT_ZERO, AT_ESTIMATE, AT_END, STEPPING, FINISHED = range(5)
 
 
 @ti.func
-def solve_annuli(mstate: ti.template(), p, w, n_time, rk, c, r_hat, area, U, air_sq, air_dot_t, ext, valid, wing,
-                 rho, n_wing, alpha_mode, coefficients, with_tip_loss, tol, max_iterations):
-    """The bracketed solve of Eq. M-3 for LANES annuli at once: g(0); the hover estimate of the
-    no-inflow thrust phi_est (and the end of known sign where [0, phi_est] does not bracket); then
-    false position with the Anderson-Bjorck step until the bracket or two successive points are
-    within tol. Every round evaluates each unfinished lane's next point in one pass over the steps
-    (finished lanes are evaluated at phi = 0 and ignored). Returns v, evaluations, converged."""
+def solve_annuli(mstate: ti.template(), p, w, n_time, annuli, wing, flight, readings, tol, max_iterations):
+    """The bracketed solve of Eq. M-3 in the inflow angle psi for the AnnulusLanes `annuli` at once:
+    g(0); the hover estimate of the no-inflow thrust psi_est (and the end of known sign where
+    [0, psi_est] does not bracket); then false position with the Anderson-Bjorck step until the
+    bracket or two successive points are within tol. Every round evaluates each unfinished lane's
+    next point in one pass over the steps (finished lanes are evaluated at psi = 0 and ignored).
+    Returns v, evaluations, converged."""
+    valid, U = annuli.valid, annuli.U
     stage = lanes(AT_ZERO)
-    phi = lanes(0.0)  # the point each lane evaluates in this round
-    g0, phi_est, g_est, sign0 = lanes(0.0), lanes(0.0), lanes(0.0), lanes(0.0)
+    psi = lanes(0.0)  # the point each lane evaluates in this round
+    g0, psi_est, g_est, sign0 = lanes(0.0), lanes(0.0), lanes(0.0), lanes(0.0)
     a, g_a, b, g_b, x = lanes(0.0), lanes(0.0), lanes(0.0), lanes(0.0), lanes(0.0)
     evaluations, steps, converged = lanes(0), lanes(0), lanes(0)
     for l in ti.static(range(LANES)):
         if valid[l] == 0:
             stage[l] = FINISHED
     for _ in range(max_iterations + 3):
-        g = annulus_residuals(mstate, p, w, n_time, rk, c, r_hat, area, U, air_sq, air_dot_t, ext, phi, wing, rho,
-                              n_wing, alpha_mode, coefficients, with_tip_loss)
+        g = annulus_residuals(mstate, p, w, n_time, annuli, psi, wing, flight, readings)
         n_open = 0
         for l in ti.static(range(LANES)):
             if stage[l] != FINISHED:
@@ -189,14 +183,14 @@ def solve_annuli(mstate: ti.template(), p, w, n_time, rk, c, r_hat, area, U, air
                     sign0[l] = 1.0
                 elif g[l] < 0.0:
                     sign0[l] = -1.0
-                phi_est[l] = ti.atan2(sign0[l] * ti.sqrt(0.5 * ti.abs(g[l])), 1.0)
-                phi[l] = phi_est[l]
+                psi_est[l] = ti.atan2(sign0[l] * ti.sqrt(0.5 * ti.abs(g[l])), 1.0)
+                psi[l] = psi_est[l]
                 stage[l] = AT_ESTIMATE
             elif stage[l] == AT_ESTIMATE:
                 g_est[l] = g[l]
                 a[l], g_a[l] = 0.0, g0[l]
-                b[l], g_b[l] = phi_est[l], g_est[l]
-                x[l] = phi_est[l]
+                b[l], g_b[l] = psi_est[l], g_est[l]
+                x[l] = psi_est[l]
                 if g0[l] == 0.0:
                     x[l] = 0.0
                     converged[l] = 1
@@ -204,19 +198,19 @@ def solve_annuli(mstate: ti.template(), p, w, n_time, rk, c, r_hat, area, U, air
                 elif g_est[l] == 0.0:
                     converged[l] = 1
                     stage[l] = FINISHED
-                elif g_est[l] * g0[l] < 0.0:  # [0, phi_est] brackets the root
+                elif g_est[l] * g0[l] < 0.0:  # [0, psi_est] brackets the root
                     stage[l] = STEPPING
                 else:  # to the end of known sign
                     a[l] = sign0[l] * BRACKET
-                    phi[l] = a[l]
+                    psi[l] = a[l]
                     stage[l] = AT_END
             elif stage[l] == AT_END:
                 g_a[l] = g[l]
                 stage[l] = STEPPING
                 if not (g_a[l] * g_b[l] < 0.0):
                     stage[l] = FINISHED  # no sign change (never seen): reported unconverged
-            elif stage[l] == STEPPING:  # g is that of the point c = phi[l]
-                cc, g_c = phi[l], g[l]
+            elif stage[l] == STEPPING:  # g is that of the point c = psi[l]
+                cc, g_c = psi[l], g[l]
                 steps[l] += 1
                 if g_c * g_b[l] < 0.0:  # the root lies between b and c: b becomes the other end
                     a[l], g_a[l] = b[l], g_b[l]
@@ -237,9 +231,9 @@ def solve_annuli(mstate: ti.template(), p, w, n_time, rk, c, r_hat, area, U, air
                     stage[l] = FINISHED
             if stage[l] == STEPPING:  # the next false-position point (Eq. M-3)
                 cn = b[l] - g_b[l] * (b[l] - a[l]) / (g_b[l] - g_a[l])
-                phi[l] = ti.min(ti.max(cn, ti.min(a[l], b[l])), ti.max(a[l], b[l]))
+                psi[l] = ti.min(ti.max(cn, ti.min(a[l], b[l])), ti.max(a[l], b[l]))
             if stage[l] == FINISHED:
-                phi[l] = 0.0
+                psi[l] = 0.0
             else:
                 n_open += 1
         if n_open == 0:
@@ -265,17 +259,17 @@ def momentum_solve(r: ti.types.ndarray(), chord: ti.types.ndarray(), mstate: ti.
         p = idx // n_blocks
         k0 = (idx % n_blocks) * LANES
         flight = read_flight(consts)
-        rho, n_wing = flight.air_density, flight.wings_per_pair
         v_fore = lanes(0.0)
         t_fore = ti.Vector([0.0, 0.0, 1.0])
         for w in ti.static(range(n_pairs)):
             wing = read_wing(wing_consts, w)
             dr = wing.element_width
-            t_hat = induced_direction(mstate[p, w, 0, M_BETA], mconsts[MC_DIRECTION])
-            phi_low, phi_high = mstate[p, w, 0, M_PHI], mstate[p, w, 0, M_PHI]
+            t_hat = induced_direction(read_state(mstate, p, w, 0).beta, mconsts[MC_DIRECTION])
+            phi_low, phi_high = read_state(mstate, p, w, 0).phi, read_state(mstate, p, w, 0).phi
             for i in range(n_time):
-                phi_low = ti.min(phi_low, mstate[p, w, i, M_PHI])
-                phi_high = ti.max(phi_high, mstate[p, w, i, M_PHI])
+                phi_i = read_state(mstate, p, w, i).phi
+                phi_low = ti.min(phi_low, phi_i)
+                phi_high = ti.max(phi_high, phi_i)
             sweep = ti.min(phi_high - phi_low, PI)  # the stroke angle Phi over the grid (Eq. M-1)
             if mconsts[MC_DISC] == ti.static(DISC_AREA_FULL):
                 sweep = PI
@@ -299,18 +293,18 @@ def momentum_solve(r: ti.types.ndarray(), chord: ti.types.ndarray(), mstate: ti.
                     air_dot_t[l] = air.dot(t_hat)
             U2 = lanes(0.0)  # RMS speed through still air (Eq. M-4)
             for i in range(n_time):
-                weight = 1.0
-                if i == 0 or i == n_time - 1:
-                    weight = 0.5
+                st = read_state(mstate, p, w, i)
+                weight = trapezoid_weight(i, n_time)
                 for l in ti.static(range(LANES)):
-                    v_y = rk[l] * mstate[p, w, i, M_VY_R] + mstate[p, w, i, M_VY_0]
-                    v_z = rk[l] * mstate[p, w, i, M_VZ_R] + mstate[p, w, i, M_VZ_0]
+                    v_y = rk[l] * st.v_y_per_r + st.v_y_flight
+                    v_z = rk[l] * st.v_z_per_r + st.v_z_flight
                     U2[l] += weight * (v_y * v_y + v_z * v_z)
             for l in ti.static(range(LANES)):
                 U[l] = ti.max(ti.sqrt(U2[l] / (n_time - 1)), 1e-12)
-            v, evaluations, conv = solve_annuli(mstate, p, w, n_time, rk, c, r_hat, area, U, air_sq, air_dot_t, ext,
-                                                valid, wing, rho, n_wing, opts[O_ALPHA], opts[O_COEFFICIENTS],
-                                                opts[O_TIPLOSS], mconsts[MC_TOL], ti.cast(mconsts[MC_MAXIT], ti.i32))
+            annuli = AnnulusLanes(rk=rk, c=c, r_hat=r_hat, area=area, U=U, air_sq=air_sq, air_dot_t=air_dot_t,
+                                  ext=ext, valid=valid)
+            v, evaluations, conv = solve_annuli(mstate, p, w, n_time, annuli, wing, flight, readings, mconsts[MC_TOL],
+                                                ti.cast(mconsts[MC_MAXIT], ti.i32))
             for l in ti.static(range(LANES)):
                 k = k0 + l
                 if k < n_span:

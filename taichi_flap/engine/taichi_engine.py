@@ -76,31 +76,16 @@ class Engine:
     def _constants(self, insect, flight, options, n_span):
         """Per-pair constants (one row per wing pair), shared constants and option codes."""
         b = self._bemt
-        pairs = insect.pairs
-        wing_consts = np.zeros((len(pairs), b.N_WING_CONSTS), dtype=self._dtype)
-        for w, wing in enumerate(pairs):
-            row = wing_consts[w]
-            row[b.W_SPAN] = wing.span
-            row[b.W_CT] = model.translational_coefficient(wing, options.induced_flow)  # Eq. 3-19 or M-0
-            row[b.W_CD0] = wing.drag_coefficient_0
-            row[b.W_CD90] = wing.drag_coefficient_90
-            row[b.W_CR] = wing.rotational_coefficient
-            row[b.W_MU1] = wing.viscous_torque_mu1
-            row[b.W_MU2] = wing.viscous_torque_mu2
-            row[b.W_THICK] = wing.thickness
-            row[b.W_R2] = model.radius_of_gyration(wing)
-            row[b.W_DR] = wing.span / n_span
-        consts = np.zeros(b.N_CONSTS, dtype=self._dtype)
-        consts[b.C_RHO] = flight.air_density
-        consts[b.C_SPEED] = flight.speed
-        consts[b.C_BODY_MASS] = insect.body_mass
-        consts[b.C_GRAVITY] = model.GRAVITY
-        consts[b.C_NWING] = model.WINGS_PER_PAIR
-        ind = options.induction
-        consts[b.C_TOL] = ind.tolerance
-        consts[b.C_FLOOR] = ind.tolerance_floor
-        consts[b.C_A0] = ind.initial
-        consts[b.C_ALIM] = ind.limit
+        wing_consts = np.zeros((len(insect.pairs), b.N_WING_CONSTS), dtype=self._dtype)
+        for w, wing in enumerate(insect.pairs):
+            derived = dict(translational_coefficient=model.translational_coefficient(wing, options.induced_flow),
+                           radius_of_gyration=model.radius_of_gyration(wing),  # Eq. 3-19 or M-0 above
+                           element_width=wing.span / n_span)
+            wing_consts[w] = [derived[name] if name in derived else getattr(wing, name) for name in b.WING_CONSTANTS]
+        shared = dict(air_density=flight.air_density, flight_speed=flight.speed, body_mass=insect.body_mass,
+                      gravity=model.GRAVITY, wings_per_pair=model.WINGS_PER_PAIR)
+        shared.update({name: getattr(options.induction, name) for name in b.INDUCTION_CONSTANTS})
+        consts = np.array([shared[name] for name in b.FLIGHT_CONSTANTS + b.INDUCTION_CONSTANTS], dtype=self._dtype)
         return wing_consts, consts, self.option_codes(options, n_span)
 
     def option_codes(self, options, n_span: int = 1) -> np.ndarray:
@@ -188,13 +173,13 @@ class Engine:
         m.momentum_flow_state(params, n_t, consts, opts, direction, state, n_pairs, layout_rows, forms[0], forms[1])
         if options.induced_flow != "momentum":
             return dict(state=state, v=np.zeros((1, 1, 1), dtype=self._dtype), iterations=None, converged=None)
-        mconsts = np.zeros(m.N_MCONSTS, dtype=self._dtype)
-        mconsts[m.MC_WAKE] = options.momentum.wake_factor
-        # the tolerance, but not below what the precision resolves (float32: 9.5e-7 rad; float64 keeps 1e-10)
-        mconsts[m.MC_TOL] = max(options.momentum.tolerance, 8.0 * float(np.finfo(self._dtype).eps))
-        mconsts[m.MC_MAXIT] = options.momentum.max_iterations
-        mconsts[m.MC_DISC] = OPTION["disc_area"].code(options.disc_area)
-        mconsts[m.MC_DIRECTION] = direction
+        settings = dict(
+            wake_factor=options.momentum.wake_factor,
+            # the tolerance, but not below what the precision resolves (float32: 9.5e-7 rad; float64 keeps 1e-10)
+            tolerance=max(options.momentum.tolerance, 8.0 * float(np.finfo(self._dtype).eps)),
+            max_iterations=options.momentum.max_iterations, disc_area=OPTION["disc_area"].code(options.disc_area),
+            induced_direction=direction)
+        mconsts = np.array([settings[name] for name in m.MOMENTUM_CONSTANTS], dtype=self._dtype)
         v = np.zeros((n_p, n_pairs, n_s), dtype=self._dtype)
         iterations = np.zeros((n_p, n_pairs, n_s), dtype=np.int32)
         converged = np.zeros((n_p, n_pairs, n_s), dtype=np.int32)
