@@ -159,9 +159,10 @@ def solve_annuli(mstate: ti.template(), p, w, n_time, annuli, wing, flight, read
     """The bracketed solve of Eq. M-3 in the inflow angle psi for the AnnulusLanes `annuli` at once:
     g(0); the hover estimate of the no-inflow thrust psi_est (and the end of known sign where
     [0, psi_est] does not bracket); then false position with the Anderson-Bjorck step until the
-    bracket or two successive points are within tol. Every round evaluates each unfinished lane's
-    next point in one pass over the steps (finished lanes are evaluated at psi = 0 and ignored).
-    Returns v, evaluations, converged."""
+    bracket or two successive points are within tol (the next point is then the result, without
+    an evaluation of g there). Every round evaluates each unfinished lane's next point in one pass
+    over the steps (finished lanes are evaluated at psi = 0 and ignored). Returns v, evaluations,
+    converged."""
     valid, U = annuli.valid, annuli.U
     stage = lanes(AT_ZERO)
     psi = lanes(0.0)  # the point each lane evaluates in this round
@@ -221,10 +222,9 @@ def solve_annuli(mstate: ti.template(), p, w, n_time, annuli, wing, flight, read
                     if m <= 0.0:
                         m = 0.5
                     g_a[l] *= m
-                settled = ti.abs(cc - b[l]) <= tol  # two successive points within the tolerance
                 b[l], g_b[l] = cc, g_c
                 x[l] = cc
-                if g_c == 0.0 or ti.abs(b[l] - a[l]) <= tol or settled:
+                if g_c == 0.0 or ti.abs(b[l] - a[l]) <= tol:
                     converged[l] = 1
                     stage[l] = FINISHED
                 elif steps[l] >= max_iterations:
@@ -232,6 +232,10 @@ def solve_annuli(mstate: ti.template(), p, w, n_time, annuli, wing, flight, read
             if stage[l] == STEPPING:  # the next false-position point (Eq. M-3)
                 cn = b[l] - g_b[l] * (b[l] - a[l]) / (g_b[l] - g_a[l])
                 psi[l] = ti.min(ti.max(cn, ti.min(a[l], b[l])), ti.max(a[l], b[l]))
+                if ti.abs(psi[l] - b[l]) <= tol:  # two successive points within the tolerance: the root,
+                    x[l] = psi[l]  # taken without evaluating g there (its value cannot change the result)
+                    converged[l] = 1
+                    stage[l] = FINISHED
             if stage[l] == FINISHED:
                 psi[l] = 0.0
             else:

@@ -13,7 +13,8 @@ residual is normalised so that it is finite at both ends and has a known sign th
 −π/2, negative at +π/2: a strong induced flow along ±t̂ makes a drag along it that no momentum
 flux can balance). The bracket starts from the hover estimate of the no-inflow thrust (or reaches
 to the end of known sign), and false position with the Anderson-Björck step keeps the root bracketed until the
-bracket, or the step between two successive points, is narrower than the tolerance. Every annulus converges; the count of those that did not within
+bracket, or the step between two successive points, is narrower than the tolerance (that last
+point is then the result, without a residual evaluation there). Every annulus converges; the count of those that did not within
 `max_iterations` is reported (0 in every case measured).
 
 Plain NumPy on arrays of any leading shape (P, S); the blade-element side is a callable supplied
@@ -124,6 +125,14 @@ def solve_annuli(blade_thrust, area, U, r_hat, air_sq, air_dot_t, rho, n_wing, t
         act = ~done
         c = b - g_b * (b - a) / np.where(act, g_b - g_a, 1.0)  # false position (Eq. M-3)
         c = np.clip(c, np.minimum(a, b), np.maximum(a, b))
+        # two successive points within the tolerance: c is the root, taken without evaluating g(c)
+        # (its value could not change the result; one residual pass fewer per annulus)
+        settled = act & (np.abs(c - b) <= tolerance)
+        x = np.where(settled, c, x)
+        done = done | settled
+        act = act & ~settled
+        if not act.any():
+            break
         g_c = residual(np.where(act, c, 0.0))
         crossed = np.sign(g_c) == -np.sign(g_b)  # root between b and c: b becomes the other end
         # Anderson-Bjorck: where the other end is kept again, scale its residual by 1 - g_c/g_b (0.5 if <= 0)
@@ -131,10 +140,9 @@ def solve_annuli(blade_thrust, area, U, r_hat, air_sq, air_dot_t, rho, n_wing, t
         m = np.where(m > 0.0, m, 0.5)
         a = np.where(act & crossed, b, a)
         g_a = np.where(act, np.where(crossed, g_b, m * g_a), g_a)
-        settled = np.abs(c - b) <= tolerance  # two successive points within the tolerance
         b, g_b = np.where(act, c, b), np.where(act, g_c, g_b)
         x = np.where(act, c, x)
         iterations = np.where(act, iterations + 1, iterations)
-        done = done | (act & ((g_c == 0.0) | (np.abs(b - a) <= tolerance) | settled))
+        done = done | (act & ((g_c == 0.0) | (np.abs(b - a) <= tolerance)))
     converged = done & bracketed
     return U * np.tan(x), iterations, converged
