@@ -19,7 +19,7 @@ from .case import CaseError, load_case
 from .runs.folder import RunFolderError, claim, default_folder, sigterm_as_interrupt
 from .runs.workload import LIMIT_ELEMENT_STEPS, check as check_workload
 
-SUBCOMMANDS = ("run", "validate", "bench", "study", "fit", "keys", "insects")
+SUBCOMMANDS = ("run", "validate", "bench", "study", "fit", "keys", "insects", "warmup")
 
 
 def _engine_for(settings):
@@ -321,6 +321,7 @@ examples:
   python -m taichi_flap fit angles.csv --frequency-hz 26.3    fit measured angles, write a case snippet
   python -m taichi_flap keys                                   every case key (docs/CASES.md)
   python -m taichi_flap insects                                the insect library with sources
+  python -m taichi_flap warmup cases/dragonfly_accel.yaml      compile a case's kernels ahead of time
   python -m taichi_flap study sensitivity                      the sensitivity study (study --help)
   taichi-flap --version                                        the installed console script
 """
@@ -358,7 +359,39 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("insects", help="the insect library, each value with its source",
                    description="List the insects a case can name (insect: NAME), with their sources.",
                    epilog="examples:\n  python -m taichi_flap insects\n", formatter_class=raw)
+    w = sub.add_parser("warmup", help="compile the kernels of cases ahead of time (Dask workers, CI)",
+                       description="Compile (or load from Taichi's offline cache) the kernels each case needs, "
+                                   "with one evaluation on a 1 x 3 grid, so that a later run starts at once.",
+                       epilog="examples:\n  python -m taichi_flap warmup\n"
+                              "  python -m taichi_flap warmup cases/hawkmoth_hover_opt.yaml cases/dragonfly_accel.yaml\n",
+                       formatter_class=raw)
+    w.add_argument("cases", nargs="*", metavar="CASE", help=f"case files (default: {WARMUP_DEFAULT})")
     return ap
+
+
+WARMUP_DEFAULT = "cases/hawkmoth_hover_sun_du.yaml"
+
+
+def _warmup(args) -> int:
+    """Compile the kernels each case needs (one evaluation on a 1 x 3 grid: the kernels do not
+    depend on the grid); the engine prints what it compiles and how long it took."""
+    import time
+
+    from .model import Resolution
+    from .studies.executors import process_engine, warm_up
+
+    default = Path(WARMUP_DEFAULT)
+    for path in args.cases or [str(default if default.exists() else Path(__file__).resolve().parent / default)]:
+        started = time.perf_counter()
+        case = load_case(path)
+        if getattr(case, "optimise", None) is not None:
+            warm_up(case)
+        else:
+            engine = process_engine(case.engine.arch, case.engine.precision)
+            engine.evaluate(case.parameters[None, :], case.insect, case.flight, case.options.with_induction(),
+                            Resolution(span_elements=1, time_steps=3), layouts=case.layouts or None)
+        print(f"warmup: {path}: kernels ready in {time.perf_counter() - started:.1f} s")
+    return 0
 
 
 def _keys(args) -> int:
@@ -418,6 +451,8 @@ def _main(argv) -> int:
                 return 2
         if args.command == "keys":
             return _keys(args)
+        if args.command == "warmup":
+            return _warmup(args)
         return _insects(args)
     except (CaseError, RunFolderError) as err:
         for line in str(err).splitlines():

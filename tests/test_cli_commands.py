@@ -21,7 +21,7 @@ def test_version_and_top_level_help(capsys):
     assert "examples:" in out and "taichi-flap" in out
 
 
-@pytest.mark.parametrize("command", ["run", "validate", "fit", "keys", "insects"])
+@pytest.mark.parametrize("command", ["run", "validate", "fit", "keys", "insects", "warmup"])
 def test_every_help_page_has_examples(command, capsys):
     with pytest.raises(SystemExit):
         main([command, "--help"])

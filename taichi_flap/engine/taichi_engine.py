@@ -6,7 +6,11 @@ per-particle cycle means (and, on request, time histories of the first parameter
 """
 from __future__ import annotations
 
+import hashlib
+import json
+import os
 import sys
+import time
 
 import numpy as np
 
@@ -71,6 +75,85 @@ class Engine:
             raise RuntimeError("taichi_flap.kernels was imported before ti.init; import it after the Engine")
         self._bemt = bemt
         self._momentum = momentum
+        self._launched = set()  # the kernel variants this process has run
+
+    # -- compiling -----------------------------------------------------------------------------
+    def _variant(self, n_pairs, forms, options):
+        """The compiled kernels an evaluation launches (the option codes are run-time values: every
+        option shares them; the pair count and the forms are compile-time) and a label for them."""
+        names = {FORM_PARAMETERS_14: "parameters_14", FORM_FOURIER: "fourier"}
+        forms = tuple(forms)
+        solve = options.induced_flow == "momentum"
+        kernels = {("momentum_flow_state", n_pairs, forms), ("evaluate_swarm", n_pairs, forms), ("reduce_cycle",)}
+        if solve:
+            kernels.add(("momentum_solve", n_pairs))
+        label = (f"{n_pairs} wing pair{'s' if n_pairs > 1 else ''}, form "
+                 f"{'/'.join(names.get(code, str(code)) for code in forms[:n_pairs])}"
+                 f"{', momentum solve' if solve else ''} ({self.precision}, {self.arch})")
+        return frozenset((self.precision, self.arch) + key for key in kernels), label
+
+    @staticmethod
+    def _cache_record():
+        """The file in Taichi's offline cache folder that lists the kernels compiled into it (with
+        the hash of the kernel sources and the Taichi version); None with the cache off."""
+        import taichi as ti
+        cfg = ti.lang.impl.current_cfg()
+        if not cfg.offline_cache:
+            return None
+        return os.path.join(cfg.offline_cache_file_path, "taichi_flap_kernels.json")
+
+    def _entries(self, kernels):
+        if not hasattr(self, "_tag"):
+            import taichi as ti
+            digest = hashlib.sha256()
+            for module in (self._bemt, self._momentum):
+                with open(module.__file__, "rb") as f:
+                    digest.update(f.read())
+            self._tag = f"taichi {ti.__version__} kernels {digest.hexdigest()[:16]}"
+        return {f"{self._tag}: {key!r}" for key in kernels if key not in self._launched}
+
+    def _announce_compile(self, kernels, label):
+        """Before an evaluation that launches kernels new to this process and not yet in the offline
+        cache: one line on stderr. Returns the start time where it printed, else None."""
+        new = self._entries(kernels)
+        if not new:
+            return None
+        record = self._cache_record()
+        if record is not None:
+            try:
+                with open(record) as f:
+                    if new <= set(json.load(f)):
+                        self._launched |= kernels
+                        return None
+            except (OSError, ValueError):
+                pass
+        where = "cached afterwards" if record is not None else "the offline cache is off"
+        print(f"taichi_flap: compiling kernels for {label} (first use; {where})", file=sys.stderr, flush=True)
+        return time.perf_counter()
+
+    def _compiled(self, kernels, label, started):
+        new = self._entries(kernels)
+        self._launched |= kernels
+        if started is None:
+            return
+        print(f"taichi_flap: compiled the kernels for {label} in {time.perf_counter() - started:.1f} s",
+              file=sys.stderr, flush=True)
+        record = self._cache_record()
+        if record is None:
+            return
+        try:
+            try:
+                with open(record) as f:
+                    entries = set(json.load(f))
+            except (OSError, ValueError):
+                entries = set()
+            os.makedirs(os.path.dirname(record), exist_ok=True)
+            tmp = f"{record}.{os.getpid()}.tmp"
+            with open(tmp, "w") as f:
+                json.dump(sorted(entries | new), f, indent=0)
+            os.replace(tmp, record)
+        except OSError:
+            pass  # only the message of a later run depends on it
 
     # -- inputs ------------------------------------------------------------------------------
     def _constants(self, insect, flight, options, n_span):
@@ -149,6 +232,8 @@ class Engine:
         history = np.zeros((n_t, b.N_HIST) if histories else (1, b.N_HIST), dtype=self._dtype)
         if options.coefficients == "table":
             self._load_coefficient_table(options.coefficient_table)
+        variant, label = self._variant(n_pairs, forms, options)
+        started = self._announce_compile(variant, label)
         momentum = self._momentum_flow(params, r, c, wing_consts, consts, opts, options, n_pairs, n_t, layout_rows,
                                        forms)
         b.evaluate_swarm(params, r, c, mass_per_span, n_t, wing_consts, consts, opts, steps, history,
@@ -156,6 +241,7 @@ class Engine:
                          forms[0], forms[1])
         reduced = np.zeros((n_p, b.N_REDUCED), dtype=self._dtype)
         b.reduce_cycle(steps, OPTION["negative_power"].code(options.negative_power), reduced)
+        self._compiled(variant, label, started)
         out = self._results(reduced, steps, history, params, insect, flight, n_s, n_t, histories)
         out.update(storage_limits(steps, [w * b.PAIR_STRIDE + b.P_PAERO for w in range(n_pairs)],
                                   [w * b.PAIR_STRIDE + b.P_PINER for w in range(n_pairs)], options.negative_power))
