@@ -6,8 +6,10 @@ Reads top-down: the layouts of the arrays, the structs the `ti.func`s pass aroun
 elements and the induction solve in registers, LANES elements at a time (forewing elements
 k..k+LANES-1, then the same hindwing elements, which take the forewing's axial induction at the
 same stations, Eq. 3-44), then `reduce_cycle`, which averages each particle's time steps in a fixed
-order (deterministic). A single wing pair is the same code with `n_pairs = 1` (a compile-time
-constant, so a single-pair run compiles no hindwing code).
+order (deterministic). The pair count, each pair's kinematics form and every option are run-time
+values (the rows and codes of `layouts` and `opts`, compared with named codes): the pairs run
+through one copy of the code in a run-time loop, so that every case, one pair or two, any form
+and option, launches the same compiled kernel (docs/PERFORMANCE.md, time to first result).
 The contract is docs/MODEL.md; equation numbers are those of the thesis.
 
 The option codes of taichi_flap/model/options.py (packed by the engine in the order OPTION_SLOTS) arrive
@@ -90,9 +92,10 @@ MSTATE_CHANNELS = ("v_y_per_r", "v_z_per_r", "v_y_flight", "v_z_flight", "cos_et
 N_MSTATE = len(MSTATE_CHANNELS)
 
 # layouts: one row per wing pair, the pair's kinematics form (parameters.PairLayout): the column of its
-# first parameter in `params` and, for a Fourier series, the harmonics of phi, theta, eta
-LAYOUT_FIELDS = ("column", "weaving_harmonics", "flapping_harmonics", "pitching_harmonics")
-L_COLUMN, L_NPHI, L_NTHETA, L_NETA = range(len(LAYOUT_FIELDS))
+# first parameter in `params`, for a Fourier series the harmonics of phi, theta, eta, and the form's
+# code (parameters.FORMS; a run-time value, like the option codes)
+LAYOUT_FIELDS = ("column", "weaving_harmonics", "flapping_harmonics", "pitching_harmonics", "form")
+L_COLUMN, L_NPHI, L_NTHETA, L_NETA, L_FORM = range(len(LAYOUT_FIELDS))
 N_LAYOUT = len(LAYOUT_FIELDS)
 
 PI = 3.141592653589793
@@ -275,13 +278,13 @@ def read_parameters(params: ti.template(), p, pair):
 
 
 @ti.func
-def read_pair_parameters(params: ti.template(), layouts: ti.template(), p, pair, form: ti.template()):
+def read_pair_parameters(params: ti.template(), layouts: ti.template(), p, pair):
     """One pair's parameter vector from its column: the 14 parameters, or for a Fourier series its
     frequency and stroke-plane angle (slots I_FREQUENCY, I_STROKE_PLANE, the rest 0); and where its
     series sit (SeriesLayout, used by the Fourier form only)."""
     col = layouts[pair, L_COLUMN]
     values = ti.Vector([0.0] * N_PARAMETERS)
-    if ti.static(form == FORM_FOURIER):
+    if layouts[pair, L_FORM] == ti.static(FORM_FOURIER):
         values[I_FREQUENCY] = params[p, col + I_FREQUENCY]
         values[I_STROKE_PLANE] = params[p, col + I_STROKE_PLANE]
     else:
@@ -796,10 +799,11 @@ def series_kinematics(kinematic_parameters, params: ti.template(), series, i, n_
 
 
 @ti.func
-def form_kinematics(form: ti.template(), kinematic_parameters, params: ti.template(), series, i, n_time, readings):
-    """The pair's step kinematics in its form (compile-time): Eqs. 3-4..3-6 or a Fourier series."""
+def form_kinematics(form, kinematic_parameters, params: ti.template(), series, i, n_time, readings):
+    """The pair's step kinematics in its form (the code, a run-time value): Eqs. 3-4..3-6 or a
+    Fourier series."""
     kin = PairKinematics()
-    if ti.static(form == FORM_FOURIER):
+    if form == ti.static(FORM_FOURIER):
         kin = series_kinematics(kinematic_parameters, params, series, i, n_time, readings)
     else:
         kin = step_kinematics(kinematic_parameters, i, n_time, readings)
@@ -808,8 +812,7 @@ def form_kinematics(form: ti.template(), kinematic_parameters, params: ti.templa
 
 # ---------------------------------------------------------------- one pair, one time step
 @ti.func
-def pair_kinematics(kinematic_parameters, i, n_time, readings, flight, form: ti.template(), params: ti.template(),
-                    series):
+def pair_kinematics(kinematic_parameters, i, n_time, readings, flight, form, params: ti.template(), series):
     """Everything the element loop and the step results need of one pair at step i, computed once:
     step_kinematics (or series_kinematics), plus the flapping velocity and acceleration per unit
     radius and the flight velocity in the wing frame (Eq. 3-12) and cos/sin of the pitch."""
@@ -910,15 +913,9 @@ def element_loads(rk, c, m_el, v_y, v_z, a, ap, dw_y, dw_z, kin, wing, flight, r
 
 
 @ti.func
-def pair_step_results(kinematic_parameters, i, n_time, sums, wing, flight, readings, form: ti.template(),
-                      params: ti.template(), series):
-    """Span sums of one pair -> L/W, T/W, power needed (Eqs. 3-20, 3-21, 3-23, 3-24) at step i.
-
-    The angles, rates and rotations are those of step_kinematics, called here once more rather than
-    passed on from pair_kinematics: with Taichi's fast math, LLVM rounds each inlined copy in its
-    own way (1-2 ulp), and this copy keeps the results bit-for-bit those of the kernel before the
-    structs (docs/PERFORMANCE.md)."""
-    kin = form_kinematics(form, kinematic_parameters, params, series, i, n_time, readings)
+def pair_step_results(kin, sums, wing, flight, readings):
+    """Span sums of one pair -> L/W, T/W, power needed (Eqs. 3-20, 3-21, 3-23, 3-24) at one step,
+    with the pair's kinematics `kin` of that step (pair_kinematics)."""
     T = stroke_to_wing(kin.phi, kin.theta, readings.frame_order)
     R_beta_t = rotation_beta(kin.beta).transpose()
     T_t = T.transpose()
@@ -1046,17 +1043,18 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
                    mass_per_span: ti.types.ndarray(), n_time: ti.i32, wing_consts: ti.types.ndarray(),
                    consts: ti.types.ndarray(), opts: ti.types.ndarray(),
                    steps: ti.types.ndarray(), history: ti.types.ndarray(), mstate: ti.types.ndarray(),
-                   v_ind: ti.types.ndarray(), wake_factor: ti.f64, n_pairs: ti.template(),
-                   layouts: ti.types.ndarray(), fore_form: ti.template(), hind_form: ti.template()):
-    """n_pairs (1 or 2) is a compile-time constant: a single-pair run compiles no hindwing code
-    (a quarter of the tandem kernel's compile time). fore_form, hind_form: each pair's kinematics
-    form (parameters.FORMS code, compile-time); layouts: each pair's column and harmonics.
+                   v_ind: ti.types.ndarray(), wake_factor: ti.f64, layouts: ti.types.ndarray()):
+    """One kernel for one or two wing pairs and any kinematics forms: the pair count (the rows of
+    `layouts`) and each pair's form (its code in `layouts`) are run-time values like the option
+    codes, and the pairs share one copy of the code (run-time loops over the pairs), so that every
+    case compiles the same kernel once. layouts: each pair's column, harmonics and form.
     With the momentum model the induced velocity v_ind (P, n_pairs, n_span) solved by
     kernels/momentum.py and the wing-frame directions of mstate (MSTATE_CHANNELS) enter each element
     additively (Eq. M-6; the hindwing also wake_factor x the forewing's, Eq. M-8); otherwise v_ind is
     a placeholder and unused."""
     n_particles = params.shape[0]
     n_span = r.shape[1]
+    n_pairs = layouts.shape[0]
     readings = read_readings(opts)
     induction = read_induction(consts, opts)
     with_history = opts[O_HISTORY]
@@ -1068,14 +1066,19 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
         i = idx % n_time
         flight = read_flight(consts)
         fore_wing = read_wing(wing_consts, 0)
-        fore_parameters, fore_series = read_pair_parameters(params, layouts, p, 0, fore_form)
-        fore = pair_kinematics(fore_parameters, i, n_time, readings, flight, fore_form, params, fore_series)
-        hind_wing, hind_parameters, hind_series, hind = fore_wing, fore_parameters, fore_series, fore
-        if ti.static(n_pairs == 2):
-            hind_wing = read_wing(wing_consts, 1)
-            hind_parameters, hind_series = read_pair_parameters(params, layouts, p, 1, hind_form)
-            hind = pair_kinematics(hind_parameters, i, n_time, readings, flight, hind_form, params, hind_series)
-        # --- span integrals, accumulated in registers (wing frame), per pair; LANES elements at a time
+        hind_wing = fore_wing
+        fore = PairKinematics()
+        hind = PairKinematics()
+        for w in range(n_pairs):  # each pair's kinematics at step i
+            parameters, series = read_pair_parameters(params, layouts, p, w)
+            kin = pair_kinematics(parameters, i, n_time, readings, flight, layouts[w, L_FORM], params, series)
+            if w == 0:
+                fore = kin
+            else:
+                hind = kin
+                hind_wing = read_wing(wing_consts, 1)
+        # --- span integrals, accumulated in registers (wing frame), per pair; LANES elements at a time,
+        # the forewing's block first (the hindwing takes its axial induction, Eq. 3-44)
         fore_sums = zero_sums()
         hind_sums = zero_sums()
         counts = InductionCounts()
@@ -1083,38 +1086,40 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
         ones = lanes(1.0)
         for kb in range((n_span + LANES - 1) // LANES):
             k0 = kb * LANES
-            fore_dw_y, fore_dw_z, hind_dw_y, hind_dw_z = lanes(0.0), lanes(0.0), lanes(0.0), lanes(0.0)
-            if readings.induced_flow == ti.static(INDUCED_FLOW_MOMENTUM):
-                for l in ti.static(range(LANES)):
-                    k = ti.min(k0 + l, n_span - 1)  # lanes beyond the span are not used
-                    v_fore = v_ind[p, 0, k]
-                    fore_dw_y[l] = v_fore * mstate[p, 0, i, M_TY]  # Eq. M-6
-                    fore_dw_z[l] = v_fore * mstate[p, 0, i, M_TZ]
-                    if ti.static(n_pairs == 2):
-                        v_hind = v_ind[p, 1, k]
-                        wake = 0.0
-                        if readings.slipstream_coupling == ti.static(ON):
-                            wake = wake_factor * v_fore  # Eq. M-8
-                        hind_dw_y[l] = v_hind * mstate[p, 1, i, M_TY] + wake * mstate[p, 1, i, M_FY]
-                        hind_dw_z[l] = v_hind * mstate[p, 1, i, M_TZ] + wake * mstate[p, 1, i, M_FZ]
-            fore_sums, counts, a_fore = pair_span_block(stations, recording, record, 0, k0, i, ones, fore_dw_y,
-                                                        fore_dw_z, fore, fore_wing, flight, induction, readings,
-                                                        fore_sums, counts)
-            if ti.static(n_pairs == 2):
-                vz_factor = ones
-                if readings.slipstream_coupling == ti.static(ON):
-                    vz_factor = ones + a_fore  # forewing's axial induction at the same r/R (Eq. 3-44)
-                hind_sums, counts, a_hind = pair_span_block(stations, recording, record, 1, k0, i, vz_factor,
-                                                            hind_dw_y, hind_dw_z, hind, hind_wing, flight, induction,
-                                                            readings, hind_sums, counts)
+            a_fore = lanes(0.0)
+            for w in range(n_pairs):
+                kin, wing, sums, vz_factor = fore, fore_wing, fore_sums, ones
+                if w == 1:
+                    kin, wing, sums = hind, hind_wing, hind_sums
+                    if readings.slipstream_coupling == ti.static(ON):
+                        vz_factor = ones + a_fore  # forewing's axial induction at the same r/R (Eq. 3-44)
+                dw_y, dw_z = lanes(0.0), lanes(0.0)
+                if readings.induced_flow == ti.static(INDUCED_FLOW_MOMENTUM):
+                    for l in ti.static(range(LANES)):
+                        k = ti.min(k0 + l, n_span - 1)  # lanes beyond the span are not used
+                        v_own = v_ind[p, w, k]
+                        if w == 0:
+                            dw_y[l] = v_own * mstate[p, 0, i, M_TY]  # Eq. M-6
+                            dw_z[l] = v_own * mstate[p, 0, i, M_TZ]
+                        else:
+                            wake = 0.0
+                            if readings.slipstream_coupling == ti.static(ON):
+                                wake = wake_factor * v_ind[p, 0, k]  # Eq. M-8
+                            dw_y[l] = v_own * mstate[p, w, i, M_TY] + wake * mstate[p, w, i, M_FY]
+                            dw_z[l] = v_own * mstate[p, w, i, M_TZ] + wake * mstate[p, w, i, M_FZ]
+                sums, counts, a_block = pair_span_block(stations, recording, record, w, k0, i, vz_factor, dw_y, dw_z,
+                                                        kin, wing, flight, induction, readings, sums, counts)
+                if w == 0:
+                    fore_sums, a_fore = sums, a_block
+                else:
+                    hind_sums = sums
         # --- per pair: back to the stroke plane and earth; moments and power
-        record_step(steps, history, p, i, 0, pair_step_results(
-            fore_parameters, i, n_time, fore_sums, fore_wing, flight, readings, fore_form, params, fore_series),
-            fore, with_history)
-        if ti.static(n_pairs == 2):
-            record_step(steps, history, p, i, 1, pair_step_results(
-                hind_parameters, i, n_time, hind_sums, hind_wing, flight, readings, hind_form, params, hind_series),
-                hind, with_history)
+        for w in range(n_pairs):
+            kin, wing, sums = fore, fore_wing, fore_sums
+            if w == 1:
+                kin, wing, sums = hind, hind_wing, hind_sums
+            record_step(steps, history, p, i, w, pair_step_results(kin, sums, wing, flight, readings), kin,
+                        with_history)
         for j in ti.static(range(N_COUNTERS)):
             steps[p, i, S_ITER + j] = counts[COUNTERS[j]]
 

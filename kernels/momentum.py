@@ -15,7 +15,7 @@ Pure numerics; the layout of the state channels is bemt.MSTATE_CHANNELS (bemt.Mo
 import taichi as ti
 
 from ..model.options import DISC_AREA_FULL, INDUCED_DIRECTION_STROKE_NORMAL, ON
-from .bemt import (LANES, PI, BladeFlow, MomentumState, aero_blade_force, attack_terms, earth_to_wing,
+from .bemt import (L_FORM, LANES, PI, BladeFlow, MomentumState, aero_blade_force, attack_terms, earth_to_wing,
     force_coefficients, lanes, lanes_int, lanes_real, pair_kinematics, read_flight, read_pair_parameters,
     read_readings, read_state, read_wing, trapezoid_weight, write_state_channels)
 
@@ -56,23 +56,22 @@ def induced_direction(beta, direction):
 @ti.kernel
 def momentum_flow_state(params: ti.types.ndarray(), n_time: ti.i32, consts: ti.types.ndarray(),
                         opts: ti.types.ndarray(), direction: ti.i32, mstate: ti.types.ndarray(),
-                        n_pairs: ti.template(), layouts: ti.types.ndarray(), fore_form: ti.template(),
-                        hind_form: ti.template()):
-    """mstate[p, w, i, :] of pair w at step i (bemt.MSTATE_CHANNELS), for any kinematics form of
-    each pair (as bemt.evaluate_swarm). direction: the induced_direction code."""
+                        layouts: ti.types.ndarray()):
+    """mstate[p, w, i, :] of pair w at step i (bemt.MSTATE_CHANNELS), for any pair count and
+    kinematics forms (run-time values, as in bemt.evaluate_swarm). direction: the induced_direction code."""
     n_particles = params.shape[0]
     readings = read_readings(opts)
     for idx in range(n_particles * n_time):
         p = idx // n_time
         i = idx % n_time
         flight = read_flight(consts)
-        fore_parameters, fore_series = read_pair_parameters(params, layouts, p, 0, fore_form)
-        fore = pair_kinematics(fore_parameters, i, n_time, readings, flight, fore_form, params, fore_series)
-        write_state(mstate, p, 0, i, fore, fore.beta, direction, readings)
-        if ti.static(n_pairs == 2):
-            hind_parameters, hind_series = read_pair_parameters(params, layouts, p, 1, hind_form)
-            hind = pair_kinematics(hind_parameters, i, n_time, readings, flight, hind_form, params, hind_series)
-            write_state(mstate, p, 1, i, hind, fore.beta, direction, readings)
+        fore_beta = 0.0
+        for w in range(layouts.shape[0]):
+            parameters, series = read_pair_parameters(params, layouts, p, w)
+            kin = pair_kinematics(parameters, i, n_time, readings, flight, layouts[w, L_FORM], params, series)
+            if w == 0:
+                fore_beta = kin.beta
+            write_state(mstate, p, w, i, kin, fore_beta, direction, readings)
 
 
 @ti.func
@@ -251,12 +250,13 @@ def solve_annuli(mstate: ti.template(), p, w, n_time, annuli, wing, flight, read
 @ti.kernel
 def momentum_solve(r: ti.types.ndarray(), chord: ti.types.ndarray(), mstate: ti.types.ndarray(), wing_consts: ti.types.ndarray(), consts: ti.types.ndarray(),
                    opts: ti.types.ndarray(), mconsts: ti.types.ndarray(), v_ind: ti.types.ndarray(),
-                   iterations: ti.types.ndarray(), converged: ti.types.ndarray(), n_pairs: ti.template()):
+                   iterations: ti.types.ndarray(), converged: ti.types.ndarray()):
     """v_ind[p, w, k] of every annulus (Eqs. M-1..M-8), LANES annuli per thread; the hindwing's
-    annuli after the forewing's, at the same stations."""
+    annuli after the forewing's, at the same stations (a run-time loop over the pairs)."""
     n_particles = mstate.shape[0]
     n_span = r.shape[1]
     n_time = mstate.shape[2]
+    n_pairs = mstate.shape[1]
     n_blocks = (n_span + LANES - 1) // LANES
     readings = read_readings(opts)
     for idx in range(n_particles * n_blocks):
@@ -265,7 +265,7 @@ def momentum_solve(r: ti.types.ndarray(), chord: ti.types.ndarray(), mstate: ti.
         flight = read_flight(consts)
         v_fore = lanes(0.0)
         t_fore = ti.Vector([0.0, 0.0, 1.0])
-        for w in ti.static(range(n_pairs)):
+        for w in range(n_pairs):
             wing = read_wing(wing_consts, w)
             dr = wing.element_width
             t_hat = induced_direction(read_state(mstate, p, w, 0).beta, mconsts[MC_DIRECTION])
@@ -289,7 +289,7 @@ def momentum_solve(r: ti.types.ndarray(), chord: ti.types.ndarray(), mstate: ti.
                     r_hat[l] = rk[l] / wing.span
                     area[l] = 2.0 * sweep * rk[l] * dr
                     air = ti.Vector([0.0, -readings.direction_sign() * flight.flight_speed, 0.0])  # V_a = -V d̂ (Eq. M-2)
-                    if ti.static(w == 1):
+                    if w == 1:
                         if readings.slipstream_coupling == ti.static(ON):
                             ext[l] = mconsts[MC_WAKE] * v_fore[l]  # Eq. M-8
                             air -= ext[l] * t_fore

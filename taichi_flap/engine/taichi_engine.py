@@ -16,7 +16,7 @@ import numpy as np
 
 from .. import model
 from ..model.options import ARCHES, OPTION, PRECISIONS
-from ..model.parameters import FORM_FOURIER, FORM_PARAMETERS_14, PARAMETERS_14
+from ..model.parameters import FORM_FOURIER, PARAMETERS_14
 
 _TAICHI_STATE: dict = {}
 
@@ -78,18 +78,16 @@ class Engine:
         self._launched = set()  # the kernel variants this process has run
 
     # -- compiling -----------------------------------------------------------------------------
-    def _variant(self, n_pairs, forms, options):
-        """The compiled kernels an evaluation launches (the option codes are run-time values: every
-        option shares them; the pair count and the forms are compile-time) and a label for them."""
-        names = {FORM_PARAMETERS_14: "parameters_14", FORM_FOURIER: "fourier"}
-        forms = tuple(forms)
-        solve = options.induced_flow == "momentum"
-        kernels = {("momentum_flow_state", n_pairs, forms), ("evaluate_swarm", n_pairs, forms), ("reduce_cycle",)}
-        if solve:
-            kernels.add(("momentum_solve", n_pairs))
-        label = (f"{n_pairs} wing pair{'s' if n_pairs > 1 else ''}, form "
-                 f"{'/'.join(names.get(code, str(code)) for code in forms[:n_pairs])}"
-                 f"{', momentum solve' if solve else ''} ({self.precision}, {self.arch})")
+    def _variant(self, options):
+        """The compiled kernels an evaluation launches and a label for them. The option codes, the
+        pair count and the kinematics forms are run-time values: every case shares one compile of
+        momentum_flow_state, evaluate_swarm and reduce_cycle, and of momentum_solve where the
+        induced flow is the momentum model."""
+        kernels = {("momentum_flow_state",), ("evaluate_swarm",), ("reduce_cycle",)}
+        if options.induced_flow == "momentum":
+            kernels.add(("momentum_solve",))
+        label = (f"the swarm{' and the momentum solve' if len(kernels) == 4 else ''} "
+                 f"({self.precision}, {self.arch})")
         return frozenset((self.precision, self.arch) + key for key in kernels), label
 
     @staticmethod
@@ -220,7 +218,7 @@ class Engine:
             layout_rows[w, b.L_COLUMN] = sum(widths[:w])
             if layout.code == FORM_FOURIER:
                 layout_rows[w, b.L_NPHI:b.L_NETA + 1] = layout.harmonics
-        forms = [layout.code for layout in layouts] + [FORM_PARAMETERS_14] * (2 - n_pairs)
+            layout_rows[w, b.L_FORM] = layout.code
         n_p = params.shape[0]
         n_s, n_t = int(resolution.span_elements), int(resolution.time_steps)
         if n_t < 3 or n_s < 1:
@@ -232,13 +230,11 @@ class Engine:
         history = np.zeros((n_t, b.N_HIST) if histories else (1, b.N_HIST), dtype=self._dtype)
         if options.coefficients == "table":
             self._load_coefficient_table(options.coefficient_table)
-        variant, label = self._variant(n_pairs, forms, options)
+        variant, label = self._variant(options)
         started = self._announce_compile(variant, label)
-        momentum = self._momentum_flow(params, r, c, wing_consts, consts, opts, options, n_pairs, n_t, layout_rows,
-                                       forms)
+        momentum = self._momentum_flow(params, r, c, wing_consts, consts, opts, options, n_pairs, n_t, layout_rows)
         b.evaluate_swarm(params, r, c, mass_per_span, n_t, wing_consts, consts, opts, steps, history,
-                         momentum["state"], momentum["v"], float(options.momentum.wake_factor), n_pairs, layout_rows,
-                         forms[0], forms[1])
+                         momentum["state"], momentum["v"], float(options.momentum.wake_factor), layout_rows)
         reduced = np.zeros((n_p, b.N_REDUCED), dtype=self._dtype)
         b.reduce_cycle(steps, OPTION["negative_power"].code(options.negative_power), reduced)
         self._compiled(variant, label, started)
@@ -248,7 +244,7 @@ class Engine:
         self._induced_power(out, reduced, momentum, insect, flight, options, r, n_s, histories)
         return out
 
-    def _momentum_flow(self, params, r, c, wing_consts, consts, opts, options, n_pairs, n_t, layout_rows, forms):
+    def _momentum_flow(self, params, r, c, wing_consts, consts, opts, options, n_pairs, n_t, layout_rows):
         """The momentum model's per-step state (every induced_flow: the stroke angle and t̂ of Eq. M-7
         come from it) and, with induced_flow: momentum, the annulus solve (kernels/momentum.py,
         docs/MODEL.md 6b); otherwise v = 0 in a one-element placeholder the force pass ignores."""
@@ -256,7 +252,7 @@ class Engine:
         n_p, n_s = params.shape[0], r.shape[1]
         direction = OPTION["induced_direction"].code(options.induced_direction)
         state = np.zeros((n_p, n_pairs, n_t, b.N_MSTATE), dtype=self._dtype)
-        m.momentum_flow_state(params, n_t, consts, opts, direction, state, n_pairs, layout_rows, forms[0], forms[1])
+        m.momentum_flow_state(params, n_t, consts, opts, direction, state, layout_rows)
         if options.induced_flow != "momentum":
             return dict(state=state, v=np.zeros((1, 1, 1), dtype=self._dtype), iterations=None, converged=None)
         settings = dict(
@@ -269,7 +265,7 @@ class Engine:
         v = np.zeros((n_p, n_pairs, n_s), dtype=self._dtype)
         iterations = np.zeros((n_p, n_pairs, n_s), dtype=np.int32)
         converged = np.zeros((n_p, n_pairs, n_s), dtype=np.int32)
-        m.momentum_solve(r, c, state, wing_consts, consts, opts, mconsts, v, iterations, converged, n_pairs)
+        m.momentum_solve(r, c, state, wing_consts, consts, opts, mconsts, v, iterations, converged)
         return dict(state=state, v=v, iterations=iterations, converged=converged)
 
     def _induced_power(self, out, red, momentum, insect, flight, options, r, n_s, histories):
