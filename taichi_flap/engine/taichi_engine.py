@@ -6,7 +6,11 @@ per-particle cycle means (and, on request, time histories of the first parameter
 """
 from __future__ import annotations
 
+import hashlib
+import json
+import os
 import sys
+import time
 
 import numpy as np
 
@@ -14,7 +18,7 @@ from .. import model
 from ..model.cycle_means import cycle_mean, induced_power_factor
 from . import reference_momentum  # Eq. M-7 at the flight condition, written once (the reference's Glauert disc)
 from ..model.options import ARCHES, OPTION, PRECISIONS, history_element
-from ..model.parameters import FORM_FOURIER, FORM_PARAMETERS_14, PARAMETERS_14
+from ..model.parameters import FORM_FOURIER, PARAMETERS_14
 
 _TAICHI_STATE: dict = {}
 
@@ -73,37 +77,101 @@ class Engine:
             raise RuntimeError("taichi_flap.kernels was imported before ti.init; import it after the Engine")
         self._bemt = bemt
         self._momentum = momentum
+        self._launched = set()  # the kernel variants this process has run
+
+    # -- compiling -----------------------------------------------------------------------------
+    def _variant(self, options):
+        """The compiled kernels an evaluation launches and a label for them. The option codes, the
+        pair count and the kinematics forms are run-time values: every case shares one compile of
+        momentum_flow_state, evaluate_swarm and reduce_cycle, and of momentum_solve where the
+        induced flow is the momentum model."""
+        kernels = {("momentum_flow_state",), ("evaluate_swarm",), ("reduce_cycle",)}
+        if options.induced_flow == "momentum":
+            kernels.add(("momentum_solve",))
+        label = (f"the swarm{' and the momentum solve' if len(kernels) == 4 else ''} "
+                 f"({self.precision}, {self.arch})")
+        return frozenset((self.precision, self.arch) + key for key in kernels), label
+
+    @staticmethod
+    def _cache_record():
+        """The file in Taichi's offline cache folder that lists the kernels compiled into it (with
+        the hash of the kernel sources and the Taichi version); None with the cache off."""
+        import taichi as ti
+        cfg = ti.lang.impl.current_cfg()
+        if not cfg.offline_cache:
+            return None
+        return os.path.join(cfg.offline_cache_file_path, "taichi_flap_kernels.json")
+
+    def _entries(self, kernels):
+        if not hasattr(self, "_tag"):
+            import taichi as ti
+            digest = hashlib.sha256()
+            for module in (self._bemt, self._momentum):
+                with open(module.__file__, "rb") as f:
+                    digest.update(f.read())
+            self._tag = f"taichi {ti.__version__} kernels {digest.hexdigest()[:16]}"
+        return {f"{self._tag}: {key!r}" for key in kernels if key not in self._launched}
+
+    def _announce_compile(self, kernels, label):
+        """Before an evaluation that launches kernels new to this process and not yet in the offline
+        cache: one line on stderr. Returns the start time where it printed, else None."""
+        new = self._entries(kernels)
+        if not new:
+            return None
+        record = self._cache_record()
+        if record is not None:
+            try:
+                with open(record) as f:
+                    if new <= set(json.load(f)):
+                        self._launched |= kernels
+                        return None
+            except (OSError, ValueError):
+                pass
+        where = "cached afterwards" if record is not None else "the offline cache is off"
+        print(f"taichi_flap: compiling kernels for {label} (first use; {where})", file=sys.stderr, flush=True)
+        return time.perf_counter()
+
+    def _compiled(self, kernels, label, started):
+        new = self._entries(kernels)
+        self._launched |= kernels
+        if started is None:
+            return
+        print(f"taichi_flap: compiled the kernels for {label} in {time.perf_counter() - started:.1f} s",
+              file=sys.stderr, flush=True)
+        record = self._cache_record()
+        if record is None:
+            return
+        try:
+            try:
+                with open(record) as f:
+                    entries = set(json.load(f))
+            except (OSError, ValueError):
+                entries = set()
+            os.makedirs(os.path.dirname(record), exist_ok=True)
+            tmp = f"{record}.{os.getpid()}.tmp"
+            with open(tmp, "w") as f:
+                json.dump(sorted(entries | new), f, indent=0)
+            os.replace(tmp, record)
+        except OSError:
+            pass  # only the message of a later run depends on it
 
     # -- inputs ------------------------------------------------------------------------------
     def _constants(self, insect, flight, options, n_span):
         """Per-pair constants (one row per wing pair), shared constants and option codes."""
         b = self._bemt
-        pairs = insect.pairs
-        wing_consts = np.zeros((len(pairs), b.N_WING_CONSTS), dtype=self._dtype)
-        for w, wing in enumerate(pairs):
-            row = wing_consts[w]
-            row[b.W_SPAN] = wing.span
-            row[b.W_CT] = model.translational_coefficient(wing, options.induced_flow)  # Eq. 3-19 or M-0
-            row[b.W_CD0] = wing.drag_coefficient_0
-            row[b.W_CD90] = wing.drag_coefficient_90
-            row[b.W_CR], row[b.W_CR_REVERSED] = model.rotational_circulation_coefficients(
-                wing, options.rotational_force)  # Eq. 3-17 (docs/MODEL.md section 8)
-            row[b.W_MU1] = wing.viscous_torque_mu1
-            row[b.W_MU2] = wing.viscous_torque_mu2
-            row[b.W_THICK] = wing.thickness
-            row[b.W_R2] = model.radius_of_gyration(wing)
-            row[b.W_DR] = wing.span / n_span
-        consts = np.zeros(b.N_CONSTS, dtype=self._dtype)
-        consts[b.C_RHO] = flight.air_density
-        consts[b.C_SPEED] = flight.speed
-        consts[b.C_BODY_MASS] = insect.body_mass
-        consts[b.C_GRAVITY] = model.GRAVITY
-        consts[b.C_NWING] = model.WINGS_PER_PAIR
-        ind = options.induction
-        consts[b.C_TOL] = ind.tolerance
-        consts[b.C_FLOOR] = ind.tolerance_floor
-        consts[b.C_A0] = ind.initial
-        consts[b.C_ALIM] = ind.limit
+        wing_consts = np.zeros((len(insect.pairs), b.N_WING_CONSTS), dtype=self._dtype)
+        for w, wing in enumerate(insect.pairs):
+            derived = dict(translational_coefficient=model.translational_coefficient(wing, options.induced_flow),
+                           radius_of_gyration=model.radius_of_gyration(wing),  # Eq. 3-19 or M-0 above
+                           element_width=wing.span / n_span)
+            (derived["rotational_coefficient"],  # Eq. 3-17 (docs/MODEL.md section 8)
+             derived["rotational_coefficient_reversed"]) = model.rotational_circulation_coefficients(
+                wing, options.rotational_force)
+            wing_consts[w] = [derived[name] if name in derived else getattr(wing, name) for name in b.WING_CONSTANTS]
+        shared = dict(air_density=flight.air_density, flight_speed=flight.speed, body_mass=insect.body_mass,
+                      gravity=model.GRAVITY, wings_per_pair=model.WINGS_PER_PAIR)
+        shared.update({name: getattr(options.induction, name) for name in b.INDUCTION_CONSTANTS})
+        consts = np.array([shared[name] for name in b.FLIGHT_CONSTANTS + b.INDUCTION_CONSTANTS], dtype=self._dtype)
         return wing_consts, consts, self.option_codes(options, n_span)
 
     def option_codes(self, options, n_span: int = 1) -> np.ndarray:
@@ -155,7 +223,7 @@ class Engine:
             layout_rows[w, b.L_COLUMN] = sum(widths[:w])
             if layout.code == FORM_FOURIER:
                 layout_rows[w, b.L_NPHI:b.L_NETA + 1] = layout.harmonics
-        forms = [layout.code for layout in layouts] + [FORM_PARAMETERS_14] * (2 - n_pairs)
+            layout_rows[w, b.L_FORM] = layout.code
         n_p = params.shape[0]
         n_s, n_t = int(resolution.span_elements), int(resolution.time_steps)
         if n_t < 3 or n_s < 1:
@@ -167,20 +235,21 @@ class Engine:
         history = np.zeros((n_t, b.N_HIST) if histories else (1, b.N_HIST), dtype=self._dtype)
         if options.coefficients == "table":
             self._load_coefficient_table(options.coefficient_table)
-        momentum = self._momentum_flow(params, r, c, wing_consts, consts, opts, options, n_pairs, n_t, layout_rows,
-                                       forms)
+        variant, label = self._variant(options)
+        started = self._announce_compile(variant, label)
+        momentum = self._momentum_flow(params, r, c, wing_consts, consts, opts, options, n_pairs, n_t, layout_rows)
         b.evaluate_swarm(params, r, c, mass_per_span, n_t, wing_consts, consts, opts, steps, history,
-                         momentum["state"], momentum["v"], float(options.momentum.wake_factor), n_pairs, layout_rows,
-                         forms[0], forms[1])
+                         momentum["state"], momentum["v"], float(options.momentum.wake_factor), layout_rows)
         reduced = np.zeros((n_p, b.N_REDUCED), dtype=self._dtype)
         b.reduce_cycle(steps, OPTION["negative_power"].code(options.negative_power), reduced)
+        self._compiled(variant, label, started)
         out = self._results(reduced, steps, history, params, insect, flight, n_s, n_t, histories)
         out.update(storage_limits(steps, [w * b.PAIR_STRIDE + b.P_PAERO for w in range(n_pairs)],
                                   [w * b.PAIR_STRIDE + b.P_PINER for w in range(n_pairs)], options.negative_power))
         self._induced_power(out, reduced, momentum, insect, flight, options, r, n_s, histories)
         return out
 
-    def _momentum_flow(self, params, r, c, wing_consts, consts, opts, options, n_pairs, n_t, layout_rows, forms):
+    def _momentum_flow(self, params, r, c, wing_consts, consts, opts, options, n_pairs, n_t, layout_rows):
         """The momentum model's per-step state (every induced_flow: the stroke angle and t̂ of Eq. M-7
         come from it) and, with induced_flow: momentum, the annulus solve (kernels/momentum.py,
         docs/MODEL.md 6b); otherwise v = 0 in a one-element placeholder the force pass ignores."""
@@ -188,20 +257,20 @@ class Engine:
         n_p, n_s = params.shape[0], r.shape[1]
         direction = OPTION["induced_direction"].code(options.induced_direction)
         state = np.zeros((n_p, n_pairs, n_t, b.N_MSTATE), dtype=self._dtype)
-        m.momentum_flow_state(params, n_t, consts, opts, direction, state, n_pairs, layout_rows, forms[0], forms[1])
+        m.momentum_flow_state(params, n_t, consts, opts, direction, state, layout_rows)
         if options.induced_flow != "momentum":
             return dict(state=state, v=np.zeros((1, 1, 1), dtype=self._dtype), iterations=None, converged=None)
-        mconsts = np.zeros(m.N_MCONSTS, dtype=self._dtype)
-        mconsts[m.MC_WAKE] = options.momentum.wake_factor
-        # the tolerance, but not below what the precision resolves (float32: 9.5e-7 rad; float64 keeps 1e-10)
-        mconsts[m.MC_TOL] = max(options.momentum.tolerance, 8.0 * float(np.finfo(self._dtype).eps))
-        mconsts[m.MC_MAXIT] = options.momentum.max_iterations
-        mconsts[m.MC_DISC] = OPTION["disc_area"].code(options.disc_area)
-        mconsts[m.MC_DIRECTION] = direction
+        settings = dict(
+            wake_factor=options.momentum.wake_factor,
+            # the tolerance, but not below what the precision resolves (float32: 9.5e-7 rad; float64 keeps 1e-10)
+            tolerance=max(options.momentum.tolerance, 8.0 * float(np.finfo(self._dtype).eps)),
+            max_iterations=options.momentum.max_iterations, disc_area=OPTION["disc_area"].code(options.disc_area),
+            induced_direction=direction)
+        mconsts = np.array([settings[name] for name in m.MOMENTUM_CONSTANTS], dtype=self._dtype)
         v = np.zeros((n_p, n_pairs, n_s), dtype=self._dtype)
         iterations = np.zeros((n_p, n_pairs, n_s), dtype=np.int32)
         converged = np.zeros((n_p, n_pairs, n_s), dtype=np.int32)
-        m.momentum_solve(r, c, state, wing_consts, consts, opts, mconsts, v, iterations, converged, n_pairs)
+        m.momentum_solve(r, c, state, wing_consts, consts, opts, mconsts, v, iterations, converged)
         if options.disc_area == "swept":  # a stroke that sweeps no disc (Eq. M-1): no momentum balance, v
             stroke = np.ptp(state[:, :, :, b.M_PHI].astype(np.float64), axis=2)  # undefined, never 1/0 (P, pairs)
             v[~(stroke > 0.0)] = np.nan
