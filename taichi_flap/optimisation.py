@@ -395,7 +395,8 @@ def run_polish(case: Case, search: Search, result: pso.Result, engine, stream=No
     phase = polish_phase(polish_function(case, search, engine, search.resolution, search.search_mode), starts,
                          problem.lower, problem.upper, integers=problem.integers, full_fun=full_fun,
                          report=lambda line: print(line, file=out, flush=True),
-                         max_iterations=settings.polish_max_iterations, tolerance=settings.kkt_tolerance)
+                         max_iterations=settings.polish_max_iterations, tolerance=settings.kkt_tolerance,
+                         max_evaluations=int(math.ceil(settings.polish_budget * result.evaluations)))
     return phase, time.perf_counter() - t0
 
 

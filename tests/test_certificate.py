@@ -14,7 +14,7 @@ from conftest import CASES
 def small(tmp_path, name="hawkmoth_hover_opt.yaml", **optimise):
     data = yaml.safe_load((CASES / name).read_text())
     data["optimise"].update(max_iterations=6, particles=16, checkpoint_every=2, polish_starts=2,
-                            polish_max_iterations=40, search_resolution={"span_elements": 8, "time_steps": 48})
+                            polish_max_iterations=40, polish_budget=50.0, search_resolution={"span_elements": 8, "time_steps": 48})
     data["optimise"].update(optimise)
     data["resolution"] = {"span_elements": 12, "time_steps": 80}
     data.pop("model", None)  # the package's induced-flow model (momentum), as the done-when measures

@@ -122,3 +122,11 @@ def test_step_rule_keeps_the_gradient_error_below_the_kkt_tolerance(eps):
     assert e < KKT_TOLERANCE / 10
     if h > STEP_MIN * 100:  # the rule's step beats steps 100x away (noise- or truncation-dominated)
         assert e <= error(h / 100) and e <= error(min(0.2, h * 100))
+
+
+def test_the_evaluation_budget_stops_the_polish_at_its_best_point():
+    r = polish(analytic, [0.0, 0.0, 3.0, 2.0], LOWER, UPPER, integers={3: (1, 2, 3)}, max_evaluations=40)
+    # the start and its noise probe (10), then SLSQP within the budget; the certificate's batch (7) beyond it
+    assert r.evaluations <= 40 + 2 * 3 + 1
+    assert r.feasible and r.fun <= analytic(np.array([[0.0, 0.0, 3.0, 2.0]]))[0][0]
+    assert len(r.tried) < 3  # no budget left for every integer value

@@ -102,6 +102,8 @@ MEANINGS = {
                   "certificate (summary.json `certificate`); false: the thesis PSO as printed",
         "polish_starts": "the best distinct personal bests of the swarm polished on the search grid; the best kept",
         "polish_max_iterations": "SLSQP iterations per polish (per start and integer value)",
+        "polish_budget": "the polish evaluates at most this times the swarm's evaluations (an equal share per start and "
+                         "for the full grid; when spent the best point so far is kept)",
         "kkt_tolerance": "certified when the KKT residuals (relative objective change per box width) are below this",
     },
 }

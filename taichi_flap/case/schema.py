@@ -191,6 +191,7 @@ OPTIMISE_KEYS = {
         "polish": ("", None),
         "polish_starts": ("", in_range(1, 1000)),
         "polish_max_iterations": ("", in_range(0, 100000)),
+        "polish_budget": ("", positive),
         "kkt_tolerance": ("", positive),
     }),
 }

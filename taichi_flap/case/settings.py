@@ -53,6 +53,7 @@ class OptimiseSettings:
     polish: bool = True
     polish_starts: int = 4  # distinct personal bests polished on the search grid, the best kept
     polish_max_iterations: int = 100  # SLSQP iterations per polish (and per integer value)
+    polish_budget: float = 1.0  # the polish's evaluations at most this times the swarm's (equal shares)
     kkt_tolerance: float = KKT_TOLERANCE  # the certificate's tolerance (taichi_flap.optimise.certificate)
 
 

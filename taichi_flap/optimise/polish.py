@@ -88,12 +88,20 @@ class PolishResult:
     tried: list = field(default_factory=list)  # [(integers, fun, feasible, certified)] of each combination
 
 
+class BudgetExhausted(Exception):
+    """The polish's evaluation budget is spent (caught inside polish: the best point so far is kept)."""
+
+
 class _Counter:
-    def __init__(self, fun):
+    def __init__(self, fun, max_evaluations=None):
         self.fun, self.evaluations, self.batches = fun, 0, 0
+        self.max_evaluations = max_evaluations
+        self.enforce = True
 
     def __call__(self, X):
         X = np.atleast_2d(np.asarray(X, float))
+        if self.enforce and self.max_evaluations is not None and self.evaluations + X.shape[0] > self.max_evaluations:
+            raise BudgetExhausted
         f, c = self.fun(X.copy())
         f = np.asarray(f, float).reshape(X.shape[0])
         c = np.asarray(c, float).reshape(X.shape[0], -1)
@@ -200,13 +208,16 @@ def _rank(feasible, fun, violation):
 def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[int, tuple]] = None,
            step: Optional[float] = None, max_iterations: int = DEFAULT_MAX_ITERATIONS,
            tolerance: float = KKT_TOLERANCE, feasibility_tolerance: float = FEASIBILITY_TOLERANCE,
-           ftol: Optional[float] = None, margin: Optional[float] = None) -> PolishResult:
+           ftol: Optional[float] = None, margin: Optional[float] = None,
+           max_evaluations: Optional[int] = None) -> PolishResult:
     """Polish x0 (problem units) on ``fun`` within [lower, upper]: SLSQP for each combination of the
     integer dimensions' allowed values, the best kept by Deb's rule, with its KKT certificate
     (taichi_flap.optimise.certificate; ``tolerance`` is the certificate's). ``step``: the
     finite-difference step in scaled coordinates (None: the noise rule of the module docstring).
     ``ftol``: SLSQP's objective tolerance (relative; default tolerance**2, floored at 1e-12).
-    ``margin``: SLSQP aims at c >= margin (default TARGET_MARGIN x feasibility_tolerance)."""
+    ``margin``: SLSQP aims at c >= margin (default TARGET_MARGIN x feasibility_tolerance).
+    ``max_evaluations``: budget of members over all integer values; when spent, SLSQP stops and the
+    best point evaluated so far is kept (the certificate's own batch is allowed beyond it)."""
     from scipy.optimize import minimize
 
     lower = np.asarray(lower, float).reshape(-1)
@@ -214,7 +225,7 @@ def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[i
     x0 = np.clip(np.asarray(x0, float).reshape(-1), lower, upper)
     integers = {int(k): tuple(v) for k, v in (integers or {}).items()}
     cont = np.array([j for j in range(x0.size) if j not in integers], dtype=int)
-    counter = _Counter(fun)
+    counter = _Counter(fun, max_evaluations)
     ftol = max(1e-12, tolerance ** 2) if ftol is None else ftol
     margin = TARGET_MARGIN * feasibility_tolerance if margin is None else float(margin)
     kept, tried, total_iterations = None, [], 0
@@ -225,9 +236,14 @@ def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[i
             template[k] = value
         scaled = _Scaled(counter, lower, upper, cont, template)
         u0 = (x0[cont] - lower[cont]) / scaled.width
+        if kept is not None and counter.max_evaluations is not None and \
+                counter.evaluations + 2 * cont.size + 10 > counter.max_evaluations:
+            continue  # no budget left for another integer value
+        counter.enforce = False  # the start and its noise probe are always evaluated
         f0, _ = scaled.values(u0)
         f_scale = abs(f0) if np.isfinite(f0) and f0 != 0 else 1.0
         noise = scaled.noise(u0, f_scale)
+        counter.enforce = True
         scaled.step = float(step) if step is not None else step_for_noise(noise)
 
         def objective(u):
@@ -242,17 +258,23 @@ def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[i
         def cons_jac(u):
             return scaled.derivatives(u)[1]
 
-        start = u0
+        start, message = u0, "budget of evaluations spent"
         for attempt in range(1 + RESTARTS):  # a restart from an infeasible end (iteration limit) restores it
-            res = minimize(objective, start, jac=gradient, method="SLSQP", bounds=[(0.0, 1.0)] * cont.size,
-                           constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],
-                           options={"maxiter": int(max_iterations), "ftol": ftol})
+            try:
+                res = minimize(objective, start, jac=gradient, method="SLSQP", bounds=[(0.0, 1.0)] * cont.size,
+                               constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],
+                               options={"maxiter": int(max_iterations), "ftol": ftol})
+            except BudgetExhausted:
+                u, f, c = scaled.incumbent(feasibility_tolerance)
+                break
+            message = str(res.message)
             total_iterations += int(res.nit)
             u = np.clip(np.asarray(res.x, float), 0.0, 1.0)
             f, c = scaled.values(u)
             if (np.min(c, initial=0.0) >= -feasibility_tolerance and np.isfinite(f)) or int(res.nit) == 0:
                 break
             start = u
+        counter.enforce = False  # the certificate's batch is allowed beyond the budget
         if np.min(c, initial=0.0) < -feasibility_tolerance or not np.isfinite(f):
             # SLSQP ended (slightly) infeasible, e.g. at its iteration limit: the best point it has
             # evaluated by Deb's rule, strictly feasible first (the start among them), is kept
@@ -264,7 +286,7 @@ def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[i
         violation = float(max(0.0, -np.min(c, initial=0.0)))
         tried.append((dict(zip(sorted(integers), combo)), float(f), feasible, cert.certified))
         candidate = dict(u=u, f=float(f), c=np.asarray(c, float), feasible=feasible, cert=cert,
-                         step=scaled.step, noise=noise, message=str(res.message), scaled=scaled,
+                         step=scaled.step, noise=noise, message=message, scaled=scaled,
                          combo=dict(zip(sorted(integers), combo)), grad=grad)
         if kept is None or _rank(feasible, float(f), violation) < _rank(kept["feasible"], kept["f"],
                                                                         float(max(0.0, -np.min(kept["c"], initial=0.0)))):
@@ -330,13 +352,15 @@ def rank_of(r: PolishResult) -> tuple:
 
 def polish_phase(search_fun: BatchFunction, starts, lower, upper, *, integers=None,
                  full_fun: Optional[BatchFunction] = None, report: Optional[Callable[[str], None]] = None,
-                 **options) -> PhaseResult:
+                 max_evaluations: Optional[int] = None, **options) -> PhaseResult:
     """Polish each start on ``search_fun`` (integers enumerated), keep the best by Deb's rule, polish
-    it again on ``full_fun`` (the full grid) with its integers held; ``options`` go to ``polish``."""
+    it again on ``full_fun`` (the full grid) with its integers held; ``options`` go to ``polish``.
+    ``max_evaluations``: the whole phase's budget, an equal share for each start and the full grid."""
     integers = dict(integers or {})
+    share = None if max_evaluations is None else max(1, int(max_evaluations) // (len(starts) + 1))
     results = []
     for k, x0 in enumerate(starts):
-        r = polish(search_fun, x0, lower, upper, integers=integers, **options)
+        r = polish(search_fun, x0, lower, upper, integers=integers, max_evaluations=share, **options)
         results.append(r)
         if report:
             report(f"polish {k + 1}/{len(starts)} (search grid): objective {r.fun:.6g}, "
@@ -348,7 +372,8 @@ def polish_phase(search_fun: BatchFunction, starts, lower, upper, *, integers=No
     if full_fun is not None:
         held = {k: (int(round(chosen.x[k])),) for k in integers}
         tol = options.get("feasibility_tolerance", FEASIBILITY_TOLERANCE)
-        full = polish(full_fun, chosen.x, lower, upper, integers=held, margin=FULL_GRID_MARGIN * tol, **options)
+        full = polish(full_fun, chosen.x, lower, upper, integers=held, margin=FULL_GRID_MARGIN * tol,
+                      max_evaluations=share, **options)
         if report:
             report(f"polish (full grid): objective {full.fun:.6g}, {'feasible' if full.feasible else 'INFEASIBLE'}, "
                    f"KKT {full.certificate.stationarity:.2g}, {full.evaluations} evaluations, "
