@@ -261,6 +261,10 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--json", help="write the figures to this JSON file")
     args = ap.parse_args(argv)
+    if args.json:  # before the work (a bench takes minutes)
+        from .run_folder import check_output_file
+
+        check_output_file(args.json)
     if args.quick:
         args.particles, args.span, args.steps, args.repeats = 28, 40, 400, 3
     result = run(args.particles, args.span, args.steps, args.repeats, args.reference_particles, 3,

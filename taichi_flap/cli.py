@@ -292,6 +292,10 @@ def _validate(args) -> int:
     from .validation import format_option_effects, format_rows, option_effects, validation_rows
 
     res = model.Resolution(20, 200) if args.quick else None
+    if args.json:  # before the work: a path that cannot be written is refused at once
+        from .run_folder import check_output_file
+
+        check_output_file(args.json)
     if args.options:
         rows = option_effects(_engine_for(EngineSettings()), res)
         print(format_option_effects(rows))
@@ -372,7 +376,9 @@ def _keys(args) -> int:
 
     text = cases_markdown()
     if args.write:
-        Path(args.write).write_text(text)
+        from .run_folder import atomic_write_bytes, check_output_file
+
+        atomic_write_bytes(check_output_file(args.write, "--write"), text.encode())
         print(f"wrote {args.write}")
     else:
         print(text, end="")
@@ -428,6 +434,10 @@ def _main(argv) -> int:
     except (CaseError, RunFolderError) as err:
         for line in str(err).splitlines():
             print(f"error: {line}", file=sys.stderr)
+        return 2
+    except OSError as err:  # a disk full, a name too long, no permission ...: one line naming the path
+        where = err.filename or "?"
+        print(f"error: {where}: {err.strerror or err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

@@ -482,6 +482,10 @@ def run(args) -> int:
         raise ValueError(f"--grid: {args.grid}: give 3 to {MAX_GRID} phases per cycle")
     out = Path(args.out or f"{Path(args.data).stem}_kinematics.yaml")
     _check_snippet_path(out, args.data)  # before any work: never the data itself, never another file
+    if args.json:
+        from .run_folder import check_output_file
+
+        check_output_file(args.json)
     columns = _read_columns(args.data)
     tcol = [c for c in TIME_COLUMNS if c in columns]
     if len(tcol) != 1:

@@ -110,10 +110,15 @@ def plan(conditions, out_dir, resume=False, figures=True, study=None) -> list:
 
 
 def finished(out_dir) -> bool:
+    from .run_folder import RunFolderError, read_json as read_strictly
+
     f = Path(out_dir) / "summary.json"
     if not f.is_file():
         return False
-    s = read_json(f)
+    try:  # strictly: a damaged summary is not a finished run (it is run again from its checkpoint)
+        s = read_strictly(f)
+    except RunFolderError:
+        return False
     return s.get("kind") == "optimisation" and s.get("stop_reason") != "interrupted"
 
 

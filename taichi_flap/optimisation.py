@@ -384,11 +384,17 @@ def read_resume_point(out_dir, case: Case, search: Search):
     (taichi_flap.run_folder.RunFolderError). The rows come from the checkpoint, not iteration_history.csv."""
     out_dir = Path(out_dir)
     run_folder.check_resume(out_dir, case, "optimisation")  # its kind, case, settings and precision
-    if not (out_dir / "checkpoint.npz").is_file():  # stopped before its first checkpoint: start again
-        return None, []  # (the same seed: the same search, bit for bit)
     checkpoint = out_dir / "checkpoint.npz"
+    if (checkpoint.exists() or checkpoint.is_symlink()) and (checkpoint.is_symlink() or not checkpoint.is_file()):
+        raise run_folder.RunFolderError(checkpoint, "is not a regular file (a folder or a link); refusing to resume")
+    if not checkpoint.is_file():  # stopped before its first checkpoint: start again
+        return None, []  # (the same seed: the same search, bit for bit)
     state, extra = run_folder.read_checkpoint(checkpoint, _fingerprint(case), search.n_particles,
                                               len(search.space.free))
+    problem = search.space.problem
+    if np.any(state.positions < problem.lower) or np.any(state.positions > problem.upper):
+        raise run_folder.RunFolderError(checkpoint, "its swarm lies outside this case's bounds (another case or a "
+                                                    "damaged file); start afresh with --replace")
     history = run_folder.history_rows(checkpoint, extra.get("history"), HISTORY_COLUMNS, state.iteration)
     return state, history
 

@@ -113,6 +113,13 @@ def _held_by_another(path: Path):
 
 
 def _prepare(folder: Path, create: bool):
+    try:
+        _prepare_folder(folder, create)
+    except OSError as exc:  # a name too long (ENAMETOOLONG), a loop of links, an I/O error
+        raise RunFolderError(folder, f"cannot use this path ({exc.strerror or exc})") from None
+
+
+def _prepare_folder(folder: Path, create: bool):
     if folder.exists() or folder.is_symlink():
         if not folder.is_dir():
             raise RunFolderError(folder, "not a folder (a file or device is there); choose another --out")
@@ -308,6 +315,27 @@ def resume_fingerprint(case) -> str:
     if isinstance(raw.get("sweep"), dict):
         raw["sweep"] = sorted(map(str, raw["sweep"]))
     return hashlib.sha256(json.dumps(raw, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def check_output_file(path, flag="--json") -> Path:
+    """An output file's path checked before the work that fills it starts: not a folder or device,
+    in an existing folder where a file can be created (a temporary one is made and removed: /proc,
+    a read-only or full file system fail here); a one-line RunFolderError naming the path."""
+    p = Path(path)
+    try:
+        if p.is_dir():
+            raise RunFolderError(p, f"{flag}: is a folder; give a file's path")
+        if (p.exists() or p.is_symlink()) and not p.is_file():
+            raise RunFolderError(p, f"{flag}: not a regular file (a device or a dangling link)")
+        folder = p.parent if str(p.parent) else Path(".")
+        if not folder.is_dir():
+            raise RunFolderError(p, f"{flag}: no folder {folder} to write it in")
+        fd, tmp = tempfile.mkstemp(prefix=f".{p.name[:200]}.", suffix=".tmp", dir=folder)
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as exc:
+        raise RunFolderError(p, f"{flag}: cannot write here ({exc.strerror or exc})") from None
+    return p
 
 
 def default_folder(root, name) -> Path:

@@ -329,6 +329,7 @@ def test_a_stroke_that_sweeps_no_disc_is_undefined_not_1e30(tmp_path, engine):
     data.pop("compare_shapes")
     data["kinematics"] = FOURIER_NO_STROKE
     data["flight"] = {"speed_m_s": 0.0}
+    data.pop("model")  # the package default: induced_flow momentum, disc_area swept
     run_evaluation(load_case(write(tmp_path, data)), tmp_path / "f", engine, figures=False)
     s = json.loads((tmp_path / "f" / "summary.json").read_text())
     assert s["induced_flow"] == "momentum" and s["lift_to_weight"] is None and s["power_to_weight_W_per_kg"]["total"] is None
@@ -630,3 +631,101 @@ def test_a_huge_or_unequal_table_is_refused_before_the_work(tmp_path, capsys):
                                                  for i, r in enumerate(l[1:])])
     refused(capsys, [series_case(tmp_path, uneven), "--out", tmp_path / "o", "--no-figures"], "unequally spaced")
     assert time.perf_counter() - t0 < 10
+
+
+# ---------------------------------------------------------------------------------------------
+# M6. The Python API checks its keyword values as the case loader does
+API_BAD = {
+    "K = 0": ({"weaving_shape_K": 0.0}, "weaving_shape_K"),
+    "K = 2": ({"weaving_shape_K": 2.0}, "weaving_shape_K"),
+    "K = -0.5": ({"weaving_shape_K": -0.5}, "weaving_shape_K"),
+    "f = 0": ({"frequency_hz": 0.0}, "frequency_hz"),
+    "f = nan": ({"frequency_hz": float("nan")}, "frequency_hz"),
+    "f < 0": ({"frequency_hz": -26.3}, "frequency_hz"),
+    "N = 1.5": ({"flapping_multiplier_N": 1.5}, "flapping_multiplier_N"),
+    "N = 3": ({"flapping_multiplier_N": 3}, "flapping_multiplier_N"),
+    "C_eta = 0": ({"pitching_shape_C_eta": 0.0}, "pitching_shape_C_eta"),
+    "amplitude 1000": ({"weaving_amplitude_deg": 1000.0}, "weaving_amplitude_deg"),
+    "None": ({"weaving_amplitude_deg": None}, "weaving_amplitude_deg"),
+    "empty list": ({"weaving_amplitude_deg": []}, "weaving_amplitude_deg"),
+    "alias and target": ({"stroke_amplitude_deg": 100.0, "weaving_amplitude_deg": 50.0}, "second time"),
+    "one-number resolution": ({"resolution": (8,)}, "resolution"),
+    "fractional resolution": ({"resolution": (8.5, 40)}, "resolution"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(API_BAD))
+def test_the_api_checks_keyword_values_like_the_loader(tmp_path, name):
+    """No engine starts: every one is refused before the evaluation, naming the keyword."""
+    from taichi_flap import api
+    from taichi_flap.case import CaseError
+
+    kwargs, fragment = API_BAD[name]
+    case = api.load_case(tiny_eval(tmp_path))
+    kwargs = {"resolution": (6, 24), **kwargs}
+    with pytest.raises(CaseError, match=fragment) as err:
+        api.evaluate(case, **kwargs)
+    assert len(str(err.value).splitlines()) == 1
+
+
+def test_the_api_refuses_wrong_types_and_pairs_clearly(tmp_path):
+    from taichi_flap import api
+
+    for bad in (None, 123, b"x"):
+        with pytest.raises(TypeError, match="load_case"):
+            api.load_case(bad)
+    with pytest.raises(TypeError, match="kinematics_of"):
+        api.kinematics_of(None)
+    case = api.load_case(tiny_eval(tmp_path))
+    with pytest.raises(KeyError, match="no wing pair 'hindwing'"):
+        api.evaluate(case, resolution=(6, 24), **{"hindwing.weaving_amplitude_deg": 50.0})
+    with pytest.raises(KeyError, match="no wing pair 'bogus'"):
+        api.evaluate(case, resolution=(6, 24), **{"bogus.key": 1.0})
+    with pytest.raises(TypeError, match="out_dir"):
+        api.optimise(api.load_case(tiny_opt(tmp_path)), None)
+
+
+def test_the_api_refuses_an_optimisation_case_without_values(tmp_path):
+    from taichi_flap import api
+
+    with pytest.raises(ValueError, match="free parameters: .*pitching_amplitude_deg"):
+        api.evaluate(api.load_case(tiny_opt(tmp_path)), resolution=(6, 24))
+
+
+# ---------------------------------------------------------------------------------------------
+# M7. Output paths checked before the work, OS errors as one line naming the path
+@pytest.mark.parametrize("argv", [["keys", "--write", "/proc/x.md"], ["keys", "--write", "{tmp}"],
+                                  ["keys", "--write", "{tmp}/no/such/dir/k.md"],
+                                  ["validate", "--quick", "--json", "/proc/x.json"],
+                                  ["bench", "--quick", "--json", "/proc/x.json"],
+                                  ["bench", "--study", "{tmp}/nope.yaml"]])
+def test_command_output_paths_are_checked_first(tmp_path, capsys, argv):
+    import time
+
+    t0 = time.perf_counter()
+    argv = [a.format(tmp=tmp_path) for a in argv]
+    refused(capsys, argv, argv[-1])
+    assert time.perf_counter() - t0 < 10  # before any validation or bench ran (they take 8 s and 16 s)
+
+
+def test_an_overlong_out_is_one_line(tmp_path, capsys):
+    refused(capsys, [tiny_eval(tmp_path), "--out", tmp_path / ("x" * 300), "--no-figures"], "x" * 300)
+
+
+def test_a_checkpoint_that_is_a_folder_is_refused(tmp_path, capsys):
+    """The report: it started afresh silently and failed after the whole search (IsADirectoryError)."""
+    opt = load_case(tiny_opt(tmp_path))
+    out = tmp_path / "r"
+    out.mkdir()
+    run_folder.write_record(out, opt, "optimisation")
+    (out / "checkpoint.npz").mkdir()
+    refused(capsys, [opt.path, "--resume", out, "--no-figures"], out / "checkpoint.npz", "not a regular file")
+
+
+def test_a_damaged_condition_summary_is_not_finished(tmp_path):
+    from taichi_flap.multistart import finished
+
+    (tmp_path / "summary.json").write_text('{"kind": "optimisation", "stop_reason": "max_iter')
+    assert finished(tmp_path) is False
+    (tmp_path / "summary.json").write_text('{"kind": "optimisation", "stop_reason": "max_iterations"}')
+    assert finished(tmp_path) is True
