@@ -13,6 +13,7 @@ sweep. Taichi is initialised once, on first use, with the case's engine settings
 from __future__ import annotations
 
 from dataclasses import replace
+import os
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +32,9 @@ def load_case(case) -> Case:
     """A Case from a path, a bundled case's name (cases/<name>.yaml) or a Case (returned as is)."""
     if isinstance(case, Case):
         return case
+    if not isinstance(case, (str, os.PathLike)) or not str(case):
+        raise TypeError(f"load_case: give a case file's path, a bundled case's name or a Case, got "
+                        f"{type(case).__name__} {str(case)[:80]!r}")
     path = Path(case)
     if not path.exists() and not path.suffix:
         from .validation import case_path
@@ -62,7 +66,60 @@ def _engine_for(case):
 def kinematics_of(case: Case) -> dict:
     """The case's kinematics in case units, keyed as in a case file (one pair: the keys; two pairs:
     'forewing' and 'hindwing'; a Fourier series as its blocks)."""
+    if not isinstance(case, Case):
+        raise TypeError(f"kinematics_of: give a Case (api.load_case), got {type(case).__name__}")
     return to_case_units(case.parameters, case.pair_layouts)
+
+
+def _checked_changes(case: Case, changes: dict) -> dict:
+    """The keyword values of `evaluate`, checked with the case loader's declarations and messages
+    (taichi_flap.parameters: each parameter's type and range, e.g. K in (0, 1], f > 0, N in {1, 2}):
+    {key: float array (n,) or float}, in case units before any alias factor. A CaseError (path
+    '<api>') names the keyword; a key or pair that does not exist is a KeyError."""
+    from .case.validate import CaseError, checked
+    from .parameters import BY_KEY
+
+    where = f"{case.path or case.name} (api.evaluate)"
+    n_pairs = len(case.pair_layouts)
+    out, targets = {}, {}
+    for key, value in changes.items():
+        pair_name, _, name = str(key).rpartition(".")
+        if pair_name and (pair_name not in PAIR_NAMES or PAIR_NAMES.index(pair_name) >= n_pairs):
+            raise KeyError(f"{key!r}: no wing pair {pair_name!r} in this case (pairs: "
+                           f"{', '.join(PAIR_NAMES[:n_pairs])}" + ("; a plain key changes the only pair)" if n_pairs == 1 else ")"))
+        target = FIELD_ALIASES[name][0] if name in FIELD_ALIASES else name
+        if (pair_name, target) in targets:
+            raise CaseError(where, key, f"gives {target} a second time (with {targets[pair_name, target]}); keep one of the two")
+        targets[pair_name, target] = key
+        values = list(value) if isinstance(value, (list, tuple, np.ndarray)) else [value]
+        if np.ndim(value) > 1 or not values:
+            raise CaseError(where, key, f"must be a number or a non-empty list of numbers, got {value!r}")
+        p = BY_KEY.get(target)
+        factor = FIELD_ALIASES[name][1] if name in FIELD_ALIASES else 1.0
+        kind = "int" if p is not None and p.integer else "float"
+        check = p.check if p is not None else (lambda v: (np.isfinite(v), "must be finite"))
+        got = [checked(where, key, v.item() if isinstance(v, np.generic) else v, kind, None) for v in values]
+        for v in got:
+            checked(where, key, v * factor, kind, check)
+        out[key] = np.array(got, dtype=float) if np.ndim(value) == 1 else float(got[0])
+    return out
+
+
+def _resolution(case: Case, resolution):
+    """resolution=(span elements, time steps) or a model.Resolution, checked as the case's section."""
+    from .case.schema import RESOLUTION_KEYS
+    from .case.validate import CaseError, section
+
+    if resolution is None:
+        return case.resolution
+    if isinstance(resolution, model.Resolution):
+        resolution = (resolution.span_elements, resolution.time_steps)
+    if not isinstance(resolution, (tuple, list)) or len(resolution) != 2:
+        raise CaseError(f"{case.path or case.name} (api.evaluate)", "resolution",
+                        f"must be (span_elements, time_steps), got {resolution!r}")
+    return model.Resolution(**section(f"{case.path or case.name} (api.evaluate)",
+                                      dict(zip(("span_elements", "time_steps"), resolution)), "resolution",
+                                      RESOLUTION_KEYS))
 
 
 def _batch(case: Case, changes: dict) -> np.ndarray:
@@ -140,10 +197,18 @@ def evaluate(case, resolution=None, **kinematics) -> Results:
     >>> [round(r.summary(i)["lift_to_weight"], 3) for i in range(len(r))]  # doctest: +SKIP
     """
     case = load_case(case)
-    if resolution is not None and not isinstance(resolution, model.Resolution):
-        resolution = model.Resolution(*resolution)
-    resolution = resolution or case.resolution
-    params = _batch(case, kinematics)
+    resolution = _resolution(case, resolution)
+    params = _batch(case, _checked_changes(case, kinematics))
+    given = set()
+    for key in kinematics:
+        pair_name, _, name = str(key).rpartition(".")
+        name = FIELD_ALIASES[name][0] if name in FIELD_ALIASES else name
+        given |= {f"{pair_name}.{name}", name} if pair_name else {name, *(f"{p}.{name}" for p in PAIR_NAMES)}
+    free = sorted(k for k in (case.optimise.bounds if case.optimise is not None else {}) if k not in given)
+    if free or not np.all(np.isfinite(params)):  # an optimisation case: its free parameters have no value
+        raise ValueError(f"case {case.name!r} (mode {case.mode}) leaves kinematics without a value (its free "
+                         f"parameters{': ' + ', '.join(free) if free else ''}); give them as keywords, or "
+                         "evaluate an evaluation case")
     raw = _engine_for(case).evaluate(params, case.insect, case.flight, case.options, resolution,
                                      layouts=case.layouts or None)
     return Results(case, params, raw, resolution)
@@ -154,6 +219,8 @@ def optimise(case, out_dir, resume=False, figures=True, replace=False) -> dict:
     into out_dir, as `python -m taichi_flap run`; returns its summary (summary.json). A used
     out_dir is refused unless resume, or replace (its old run deleted first), as with `--replace`."""
     case = load_case(case)
+    if not isinstance(out_dir, (str, os.PathLike)) or not str(out_dir):
+        raise TypeError(f"optimise: out_dir must be a folder's path, got {type(out_dir).__name__}")
     if case.mode == "evaluate":
         raise ValueError(f"case {case.name!r} has mode evaluate; give an optimisation case")
     if case.sweep:
