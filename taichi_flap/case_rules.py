@@ -89,6 +89,12 @@ def check_case(case):
         raise CaseError(path, "optimise.particles_per_dimension",
                         f"gives a swarm of {n_particles} particle for {n_free} free parameter; the swarm "
                         "needs at least 2 (raise it or give optimise.particles)")
+    if o.scheduler and o.executor != "dask":  # (it was ignored silently)
+        raise CaseError(path, "optimise.scheduler", f"is used by executor: dask only; this case's executor is "
+                                                    f"{o.executor!r} (set executor: dask, or remove scheduler)")
+    if o.seeds is None and o.restarts and o.seed + o.restarts - 1 > 2**63 - 1:
+        raise CaseError(path, "optimise.restarts", f"seeds {o.seed} .. {o.seed + o.restarts - 1} go beyond "
+                                                   "2**63 - 1, the largest seed; lower seed or restarts")
     speeds = [v for k, v in case.sweep if k == "speed_m_s"] or [case.flight.speed]
     if o.objective == "max_efficiency" and min(speeds) == 0:
         raise CaseError(path, "optimise.objective",

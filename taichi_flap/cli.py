@@ -107,7 +107,7 @@ def _run(args) -> int:
         raise RunFolderError(args.out or args.resume, "--resume continues the run in its own folder: "
                              "give neither --out nor --replace with it")
     if args.resume and case.mode == "evaluate":
-        raise CaseError(args.case, "mode", "--resume applies to optimisation cases (mode: hover or level)")
+        raise CaseError(args.case, "mode", "--resume applies to optimisation cases (mode: hover, level or accelerating)")
     out_dir = Path(args.resume or args.out) if (args.resume or args.out) else default_folder("runs", case.name)
     with claim(out_dir, resume=bool(args.resume), replace=args.replace):
         if args.resume:  # the whole folder's record against the case, before any engine starts

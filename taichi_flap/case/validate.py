@@ -46,11 +46,24 @@ def suggestion(name, allowed) -> str:
     return f" (did you mean '{near[0]}'?)" if near else ""
 
 
+def _yaml_number_hint(value) -> str:
+    """For text that is a number to Python but not to YAML 1.1 (1e-4, 6e1): how to write it."""
+    if not isinstance(value, str):
+        return ""
+    try:
+        x = float(value)
+    except ValueError:
+        return ""
+    if not math.isfinite(x):
+        return ""
+    return f" (YAML 1.1 reads {value} as text; write it with a decimal point and a signed exponent, {x:.6e})"
+
+
 def typed(path, key, value, kind):
     """`value` as a `kind` ("float", "int", "bool", "str"), or CaseError."""
     if kind == "float":
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise CaseError(path, key, f"must be a number, got {value!r}")
+            raise CaseError(path, key, f"must be a number, got {value!r}{_yaml_number_hint(value)}")
         value = float(value)
         if not math.isfinite(value):
             raise CaseError(path, key, f"must be finite, got {value!r}")
