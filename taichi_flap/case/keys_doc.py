@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from .. import insects
+from .. import insects, kinematic_forms
 from ..options import OPTIONS
 from ..parameters import FIELD_ALIASES, FORMS, PARAMETERS, SERIES_ANGLES, SERIES_FIELD_TERMS
 from .kinematics import SERIES_BLOCKS, TIME_SERIES_KEYS
@@ -234,7 +234,11 @@ def cases_markdown() -> str:
             "### `form: time_series`", "",
             "A table of the three angles over one cycle, interpolated by the trigonometric interpolant through "
             "every sample (continuous velocity and acceleration), evaluated as that Fourier series. A last sample "
-            "at the end of the cycle must repeat the first.", "", "| key | meaning |", "|---|---|"]
+            "at the end of the cycle must repeat the first. Every cell is a finite number (no NaN, inf, booleans "
+            "or quoted numbers), no column is given twice or unknown, and a table has at most "
+            f"{kinematic_forms.MAX_TABLE_SAMPLES} rows (a CSV file at most {kinematic_forms.MAX_TABLE_BYTES} bytes, "
+            "checked before it is read); equally spaced samples are interpolated by the FFT, unequally spaced ones "
+            f"exactly up to {kinematic_forms.MAX_UNEVEN_SAMPLES} samples.", "", "| key | meaning |", "|---|---|"]
     ts = {"form": "`time_series`",
           "table": "a CSV file (relative to the case file) or a mapping of columns: the time, `t` (s) or "
                    "`t_over_T`, and the angles in degrees, `weaving_deg`/`stroke_deg`/`phi_deg`, "
