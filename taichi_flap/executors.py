@@ -220,6 +220,32 @@ class InProcessExecutor:
         return outcomes
 
 
+_POOL_STOP = None  # in a worker of LocalProcessExecutor: the study's stop Event
+STOP_GRACE_S = 30.0  # after Ctrl-C / SIGTERM: how long running tasks get to checkpoint before their worker ends
+
+
+def _pool_worker_init(case, threads, parent_pid, stop):
+    """A LocalProcessExecutor worker: dies with its parent (kill -9 of the parent leaves no orphan
+    running queued tasks), keeps the stop Event, then compiles the study's kernels (warm_up)."""
+    global _POOL_STOP
+    _POOL_STOP = stop
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+            import signal
+
+            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent_pid:  # the parent died before the line above took effect
+        os._exit(1)
+    warm_up(case, threads)
+
+
+def _pool_task(task):
+    return run_task(task, should_stop=_POOL_STOP.is_set if _POOL_STOP is not None else None)
+
+
 class LocalProcessExecutor:
     """Local worker processes, each with its own Taichi runtime on one thread (two workers use the two
     cores of this machine), warmed up once per process."""
@@ -233,22 +259,38 @@ class LocalProcessExecutor:
         if not tasks:
             return []
         ctx = multiprocessing.get_context("spawn")  # a fresh Taichi runtime per worker
-        pool = cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx, initializer=warm_up,
-                                      initargs=(tasks[0].case, 1))
-        futures = {pool.submit(run_task, task): i for i, task in enumerate(tasks)}
+        stop = ctx.Event()  # set on Ctrl-C or SIGTERM of this process: the workers stop with a checkpoint
+        pool = cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx, initializer=_pool_worker_init,
+                                      initargs=(tasks[0].case, 1, os.getpid(), stop))
+        futures = {pool.submit(_pool_task, task): i for i, task in enumerate(tasks)}
         outcomes = {}
+
+        def collect(done):
+            for f in done:
+                i = futures[f]
+                if i in outcomes or f.cancelled():
+                    continue
+                err = f.exception()
+                outcomes[i] = outcome_of(tasks[i], None if err else f.result(), err)
+                progress.done(outcomes[i])
+
         try:
             pending = set(futures)
             while pending:
                 progress.update(running=min(self.slots, len(pending)))
                 done, pending = cf.wait(pending, timeout=1.0, return_when=cf.FIRST_COMPLETED)
-                for f in done:
-                    i = futures[f]
-                    err = f.exception()
-                    outcomes[i] = outcome_of(tasks[i], None if err else f.result(), err)
-                    progress.done(outcomes[i])
-        except KeyboardInterrupt:  # Ctrl-C reaches the workers too: their PSO checkpoints and returns
-            pool.shutdown(wait=True, cancel_futures=True)
+                collect(done)
+        except KeyboardInterrupt:  # Ctrl-C or SIGTERM (which the workers do not get): tell them to stop
+            stop.set()  # running tasks checkpoint at their next evaluation; queued ones never start
+            workers = list(getattr(pool, "_processes", {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
+            cf.wait([f for f in futures if not f.done()], timeout=STOP_GRACE_S)
+            for w in workers:  # one still compiling or past the grace time: its last checkpoint stands
+                if w.is_alive():
+                    w.terminate()
+            for w in workers:
+                w.join(timeout=5)
+            collect([f for f in futures if f.done()])
             raise StudyInterrupted(list(outcomes.values())) from None
         pool.shutdown(wait=True)
         if any(o.status == "interrupted" for o in outcomes.values()):

@@ -729,3 +729,197 @@ def test_a_damaged_condition_summary_is_not_finished(tmp_path):
     assert finished(tmp_path) is False
     (tmp_path / "summary.json").write_text('{"kind": "optimisation", "stop_reason": "max_iterations"}')
     assert finished(tmp_path) is True
+
+
+# ---------------------------------------------------------------------------------------------
+# M2. executor: processes stops on SIGTERM, and kill -9 of the parent leaves no orphan
+def _processes_sweep(tmp_path):
+    path = tiny_sweep(tmp_path, "ps.yaml", (1.0, 1.5, 2.0))
+    data = yaml.safe_load(path.read_text())
+    data["optimise"].update({"executor": "processes", "workers": 2, "max_iterations": 40, "particles": 8,
+                             "checkpoint_every": 1})
+    return write(tmp_path, data, "ps.yaml")
+
+
+def _children(pid):
+    out = []
+    for stat in __import__("glob").glob("/proc/[0-9]*/stat"):
+        try:
+            with open(stat) as fh:
+                fields = fh.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.split("/")[2]))
+    return out
+
+
+def _start_with_workers(tmp_path):
+    """The CLI running a 3-condition sweep on 2 worker processes, once both workers exist."""
+    import time
+
+    out = tmp_path / "run"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    parent = subprocess.Popen([sys.executable, "-m", "taichi_flap", str(_processes_sweep(tmp_path)), "--out", str(out),
+                               "--no-figures"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+    deadline = time.time() + 120
+    workers = []
+    while time.time() < deadline and parent.poll() is None:
+        workers = [c for c in _children(parent.pid) if "spawn_main" in open(f"/proc/{c}/cmdline").read()]
+        if len(workers) == 2:
+            break
+        time.sleep(0.2)
+    assert parent.poll() is None and len(workers) == 2, parent.stderr.read().decode()[-2000:] if parent.poll() else workers
+    return parent, out, workers
+
+
+def _alive(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as fh:  # a zombie is dead
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def test_kill_9_of_the_parent_leaves_no_worker(tmp_path):
+    """The report: both workers and the resource tracker lived on (18 minutes), running queued tasks."""
+    import time
+
+    parent, out, workers = _start_with_workers(tmp_path)
+    time.sleep(1.0)
+    parent.kill()
+    parent.wait()
+    deadline = time.time() + 15
+    while time.time() < deadline and any(_alive(w) for w in workers):
+        time.sleep(0.2)
+    assert not any(_alive(w) for w in workers)
+
+
+def test_sigterm_stops_the_processes_executor(tmp_path):
+    """The report: exit 143 only after 38 s, every condition run to its end (V_3 started after the
+    signal). Now the workers are told to stop (a running task checkpoints), queued tasks never start,
+    and the parent exits 143 within the grace time (30 s) and a margin, leaving no worker."""
+    import signal
+    import time
+
+    parent, out, workers = _start_with_workers(tmp_path)
+    time.sleep(1.0)
+    t0 = time.time()
+    parent.send_signal(signal.SIGTERM)
+    code = parent.wait(timeout=120)
+    assert code == 143 and time.time() - t0 < 60, parent.stderr.read().decode()[-2000:]
+    assert not any(_alive(w) for w in workers)
+    assert not list(out.glob("V_*/summary.json"))  # nothing ran to its end after the signal
+
+
+# ---------------------------------------------------------------------------------------------
+# L7, L8, L9 (M8's in_process scheduler). Small ones
+def test_a_yaml_1_1_exponent_says_how_to_write_it(tmp_path, capsys):
+    data = yaml.safe_load(tiny_opt(tmp_path).read_text())
+    data["optimise"]["tolerance"] = "1e-4"  # what `tolerance: 1e-4` reads as in YAML 1.1
+    refused(capsys, [write(tmp_path, data), "--out", tmp_path / "o"], "optimise.tolerance", "1.000000e-04")
+
+
+def test_a_scheduler_without_dask_and_seeds_past_2_63_are_refused(tmp_path, capsys):
+    refused(capsys, [tiny_opt(tmp_path, scheduler="tcp://localhost:8786"), "--out", tmp_path / "o"],
+            "optimise.scheduler", "executor: dask")
+    refused(capsys, [tiny_opt(tmp_path, name="s.yaml", seed=2**63 - 1, restarts=2), "--out", tmp_path / "o"],
+            "optimise.restarts", "2**63 - 1")
+
+
+def test_resume_of_an_evaluation_names_every_optimisation_mode(tmp_path, capsys):
+    (tmp_path / "r").mkdir()
+    refused(capsys, [tiny_eval(tmp_path), "--resume", tmp_path / "r"], "accelerating")
+
+
+# ---------------------------------------------------------------------------------------------
+# Property-style: every new input form mutated, in the style of test_hardening's key mutants. Each
+# mutant is refused in one line naming its file (or key), or accepted; nothing else may happen.
+from test_hardening import EXTREMES, WRONG_TYPES  # noqa: E402
+
+
+def _one_line(err, *fragments):
+    text = str(err)
+    assert len(text.splitlines()) == 1 and len(text) <= 800, text
+    for f in fragments:
+        assert str(f) in text, (f, text)
+
+
+def test_every_table_cell_and_column_mutated_is_refused_in_one_line_or_accepted(tmp_path):
+    from taichi_flap.case import CaseError, case_from_mapping
+
+    base = {"name": "ts", "insect": "hawkmoth", "kinematics": {"form": "time_series", "table": _inline(),
+                                                              "frequency_hz": 25.0, "stroke_plane_angle_deg": 10.0}}
+    path = tmp_path / "ts.yaml"
+    accepted = refused_n = 0
+    for column in base["kinematics"]["table"]:
+        for value in WRONG_TYPES + EXTREMES:
+            for mutant in (_cell(3, value), value):  # one cell, and the whole column
+                table = dict(base["kinematics"]["table"])
+                table[column] = mutant(table[column]) if callable(mutant) else mutant
+                data = {**base, "kinematics": {**base["kinematics"], "table": table}}
+                try:
+                    case_from_mapping(path, data)
+                except CaseError as err:
+                    _one_line(err, path, "kinematics.table")
+                    refused_n += 1
+                    continue
+                accepted += 1
+                assert all(isinstance(v, (int, float)) and not isinstance(v, bool) and abs(v) < float("inf")
+                           for v in table[column]), (column, value)
+    assert refused_n > 4 * accepted > 0, (refused_n, accepted)
+
+
+def test_every_run_json_field_mutated_is_refused_in_one_line_or_accepted(tmp_path):
+    """read_record: a mutant of any field is the same record (accepted) or refused naming run.json;
+    --replace and --resume then never touch the folder."""
+    case = load_case(tiny_eval(tmp_path))
+    run_folder.write_record(tmp_path, case, "evaluation")
+    good = json.loads((tmp_path / "run.json").read_text())
+    accepted = refused_n = 0
+    for key in list(good) + ["extra"]:
+        for value in WRONG_TYPES + EXTREMES + ["", "someone_else"]:
+            (tmp_path / "run.json").write_text(json.dumps({**good, key: value}))  # (NaN, Infinity: non-standard)
+            try:
+                record = run_folder.read_record(tmp_path)
+            except RunFolderError as err:
+                _one_line(err, tmp_path / "run.json")
+                refused_n += 1
+                continue
+            accepted += 1  # a well-typed record: the resume check then compares its values with the case
+            if key in run_folder._RECORD_FIELDS:  # (an extra key is ignored)
+                assert isinstance(value, run_folder._RECORD_FIELDS[key]) and not isinstance(value, bool), (key, value)
+            assert record["package"] == "taichi_flap" and record["kind"] in run_folder.KINDS
+    assert refused_n > accepted > 0, (refused_n, accepted)
+
+
+def test_every_api_keyword_mutated_is_refused_in_one_line_or_accepted(tmp_path):
+    """api._checked_changes (before any engine): each of the 14 keywords, its aliases, and pair
+    prefixes with every wrong type and extreme: a one-line CaseError naming the keyword, a KeyError
+    for a key or pair that does not exist, or a value the case loader would accept."""
+    from taichi_flap import api
+    from taichi_flap.case import CaseError
+    from taichi_flap.parameters import BY_KEY, FIELD_ALIASES
+
+    case = api.load_case(tiny_eval(tmp_path))
+    accepted = refused_n = 0
+    for key in [*BY_KEY, *FIELD_ALIASES, "forewing.frequency_hz", "hindwing.frequency_hz", "bogus"]:
+        for value in WRONG_TYPES + EXTREMES + [[1.0, float("nan")], [[1.0]]]:
+            try:
+                out = api._checked_changes(case, {key: value})
+                api._batch(case, out)
+            except CaseError as err:
+                _one_line(err, key)
+                refused_n += 1
+                continue
+            except KeyError as err:
+                assert key in ("hindwing.frequency_hz", "bogus") and len(str(err).splitlines()) == 1
+                refused_n += 1
+                continue
+            accepted += 1
+            for v in value if isinstance(value, list) else [value]:  # the loader accepts each value
+                data = yaml.safe_load(open(case.path).read())
+                data["kinematics"][key.rpartition(".")[2]] = v
+                data["kinematics"].pop(FIELD_ALIASES[key][0] if key in FIELD_ALIASES else "", None)
+                load_case(write(tmp_path, data, "same.yaml"))
+    assert refused_n > 4 * accepted > 0, (refused_n, accepted)
