@@ -923,3 +923,18 @@ def test_every_api_keyword_mutated_is_refused_in_one_line_or_accepted(tmp_path):
                 data["kinematics"].pop(FIELD_ALIASES[key][0] if key in FIELD_ALIASES else "", None)
                 load_case(write(tmp_path, data, "same.yaml"))
     assert refused_n > 4 * accepted > 0, (refused_n, accepted)
+
+
+# L6. Coefficient and induction tables: values they cannot hold
+@pytest.mark.parametrize("table, message", [
+    ({"alpha_deg": [0, 45, 90], "lift": [0, 1, 0], "drag": [-1, -2, -3]}, "drag must be >= 0"),
+    ({"alpha_deg": [0, 45, 90], "lift": [0.5, 1, 0], "drag": [0.1, 1, 2]}, "C_L is odd"),
+    ({"alpha_deg": {0: "a", 45: "b", 90: "c"}, "lift": [0, 1, 0], "drag": [0.1, 1, 2]}, "must be lists")])
+def test_a_coefficient_table_holds_physical_values(table, message):
+    from taichi_flap.case import CaseError
+    from taichi_flap.case.validate import options_from_mapping
+
+    with pytest.raises(CaseError, match=message):
+        options_from_mapping("case.yaml", {"coefficients": "table", "coefficient_table": table})
+    with pytest.raises(CaseError, match="induction.initial"):
+        options_from_mapping("case.yaml", {"induction": {"initial": 0.9, "limit": 0.5}})

@@ -208,6 +208,10 @@ def options_from_mapping(path, data, prefix="model") -> model.ModelOptions:
         data["induced_flow"] = INDUCED_FLOW_BOOLEANS[legacy]
     options = section(path, data, prefix, MODEL_KEYS)
     induction = section(path, induction, f"{prefix}.induction", INDUCTION_KEYS)
+    if "initial" in induction and induction["initial"] > induction.get("limit", model.InductionSettings().limit):
+        raise CaseError(path, f"{prefix}.induction.initial", f"must not exceed the limit a_max "
+                                                             f"({induction.get('limit', model.InductionSettings().limit):g}), "
+                                                             f"got {induction['initial']!r}")
     momentum = section(path, momentum, f"{prefix}.momentum", MOMENTUM_KEYS)
     table = coefficient_table(path, f"{prefix}.coefficient_table", table)
     if (options.get("coefficients") == "table") != bool(table.alpha_deg):
@@ -222,8 +226,14 @@ def coefficient_table(path, key, data) -> model.CoefficientTable:
         return model.CoefficientTable()
     if not isinstance(data, dict) or set(data) != {"alpha_deg", "lift", "drag"}:
         raise CaseError(path, key, "must be a mapping with lists 'alpha_deg' (0 .. 90), 'lift' and 'drag'")
+    if not all(isinstance(data[k], list) for k in data):  # (a mapping was read as its keys)
+        raise CaseError(path, key, "'alpha_deg', 'lift' and 'drag' must be lists of numbers")
     try:
         columns = {k: tuple(float(typed(path, key, v, "float")) for v in data[k]) for k in data}
+        if any(d < 0 for d in columns["drag"]):
+            raise ValueError("drag must be >= 0 at every angle (a drag coefficient cannot push the wing forward)")
+        if columns["alpha_deg"] and columns["alpha_deg"][0] == 0 and columns["lift"][0] != 0:
+            raise ValueError(f"lift at alpha 0 must be 0 (C_L is odd in alpha), got {columns['lift'][0]!r}")
         return model.CoefficientTable(**columns)
     except TypeError:
         raise CaseError(path, key, "'alpha_deg', 'lift' and 'drag' must be lists of numbers") from None
