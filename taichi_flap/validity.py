@@ -97,6 +97,12 @@ def report(case, summary: dict, result) -> dict:
         reason = "not finite: " + warnings[0]
     else:
         reason = "not finite (NaN or infinite) in the engine's result: the inputs lie outside what the model evaluates"
+    highest = max((n for layout in getattr(case, "layouts", ()) or () for n in layout.harmonics), default=0)
+    n_t = case.resolution.time_steps
+    if 2 * highest >= n_t - 1:  # the grid samples a cycle at n_t - 1 intervals: harmonics from (n_t - 1)/2 alias
+        warnings.append(f"a Fourier series of {highest} harmonics on a grid of {n_t} time steps: harmonics of order "
+                        f"(n_t - 1)/2 = {(n_t - 1) / 2:g} and above are not resolved (they alias onto lower ones); "
+                        f"raise resolution.time_steps above {2 * highest + 1}")
     undefined = {path: reason for path in non_finite(summary)}
     if undefined:
         out["undefined"] = undefined

@@ -938,3 +938,18 @@ def test_a_coefficient_table_holds_physical_values(table, message):
         options_from_mapping("case.yaml", {"coefficients": "table", "coefficient_table": table})
     with pytest.raises(CaseError, match="induction.initial"):
         options_from_mapping("case.yaml", {"induction": {"initial": 0.9, "limit": 0.5}})
+
+
+# L2. A Fourier series the time grid cannot resolve is said to alias
+def test_harmonics_above_the_grids_nyquist_are_flagged(tmp_path):
+    from taichi_flap import validity
+
+    data = case_data(resolution={"span_elements": 6, "time_steps": 40})
+    data.pop("compare_shapes")
+    data["kinematics"] = {**FOURIER_NO_STROKE, "weaving_angle_deg": {"mean": 0.0, "amplitude": [0.001] * 30,
+                                                                     "phase": [0.0] * 30}}
+    case = load_case(write(tmp_path, data))
+    texts = validity.report(case, {}, {"w_rel_75": [1.0]}).get("warnings", [])
+    assert any("alias" in t and "30 harmonics" in t for t in texts), texts
+    data["resolution"]["time_steps"] = 62
+    assert not validity.report(load_case(write(tmp_path, data)), {}, {"w_rel_75": [1.0]}).get("warnings")
