@@ -508,7 +508,7 @@ def run(args) -> int:
     print(error_table(fits))
     snippet = case_snippet(fits, args.frequency_hz, betas)
     if len(fits) == 1:  # one pair: the kinematics block takes the keys directly
-        snippet = snippet.replace("  wing:\n", "").replace("\n    ", "\n  ").replace("#   wing:\n", "")
+        snippet = snippet.replace("#   wing:\n", "").replace("  wing:\n", "").replace("\n    ", "\n  ")
         snippet = snippet.replace("#     ", "#   ")
     from .run_folder import atomic_write_bytes
 

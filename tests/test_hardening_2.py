@@ -953,3 +953,13 @@ def test_harmonics_above_the_grids_nyquist_are_flagged(tmp_path):
     assert any("alias" in t and "30 harmonics" in t for t in texts), texts
     data["resolution"]["time_steps"] = 62
     assert not validity.report(load_case(write(tmp_path, data)), {}, {"w_rel_75": [1.0]}).get("warnings")
+
+
+def test_the_one_pair_snippet_uncomments_to_a_kinematics_block(tmp_path, capsys):
+    """L9: the commented 14-parameter block began '# #   frequency_hz'; uncommented it must load."""
+    data = angles_csv(tmp_path)
+    out = tmp_path / "k.yaml"
+    assert main(["fit", str(data), "--frequency-hz", "26.3", "--harmonics", "2", "--out", str(out)]) == 0
+    block = [line[2:] for line in out.read_text().splitlines()[out.read_text().splitlines().index("# kinematics:"):]]
+    kin = yaml.safe_load("\n".join(block))["kinematics"]
+    assert kin["frequency_hz"] == 26.3 and "weaving_shape_K" in kin
