@@ -77,6 +77,7 @@ def check_case(case):
         raise CaseError(path, "name", "must be a plain folder name of letters, digits and . _ + - (at most 100, "
                                       f"not starting with '.', no '/' or '..'), got {case.name!r}"
                                       + ("" if "name" in case.raw else " (from the file name)"))
+    _check_magnitudes(path, case)
     grids = {"resolution.span_elements": case.resolution.span_elements}
     o = case.optimise
     if o is not None and o.search_resolution is not None:
@@ -100,6 +101,22 @@ def check_case(case):
         raise CaseError(path, "optimise.objective",
                         "'max_efficiency' maximises eta = T V / P (Eq. 3-47), which is 0 for every kinematics "
                         "at flight speed 0: use min_power in hover")
+
+
+def _check_magnitudes(path, case):
+    """Values valid one by one that the arithmetic cannot carry: a body too light to weigh anything
+    in floating point (W = m g underflows: a division by zero), a wing thicker than its chord (b_t^2
+    of the added mass overflows at 1e308 mm)."""
+    from .model import GRAVITY
+
+    weight = case.insect.body_mass * GRAVITY
+    if not (math.isfinite(weight) and weight > 0.0):
+        raise CaseError(path, "insect.body_mass_mg", f"gives a weight of {weight:g} N, which the figures divide by; "
+                                                     "give a mass an insect can have")
+    for name, wing in zip(("wing", "hindwing"), case.insect.pairs):
+        if wing.thickness > wing.mean_chord:
+            raise CaseError(path, f"insect.{name}.thickness_mm", f"{wing.thickness * 1e3:g} mm is more than the "
+                                                                 f"mean chord ({wing.mean_chord * 1e3:g} mm): a wing is thin")
 
 
 def _free_parameters(case) -> int:

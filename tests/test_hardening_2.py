@@ -963,3 +963,15 @@ def test_the_one_pair_snippet_uncomments_to_a_kinematics_block(tmp_path, capsys)
     block = [line[2:] for line in out.read_text().splitlines()[out.read_text().splitlines().index("# kinematics:"):]]
     kin = yaml.safe_load("\n".join(block))["kinematics"]
     assert kin["frequency_hz"] == 26.3 and "weaving_shape_K" in kin
+
+
+# M7's last two (L3): values valid one by one that the arithmetic cannot carry
+@pytest.mark.parametrize("key, value, fragment", [("thickness_mm", 1.0e+308, "insect.wing.thickness_mm"),
+                                                  ("thickness_mm", 20.0, "more than the mean chord")])
+def test_a_wing_thicker_than_its_chord_is_refused(tmp_path, capsys, key, value, fragment):
+    """The report: thickness_mm 1e308 gave an OverflowError traceback and a partial run folder."""
+    data = case_data(resolution={"span_elements": 6, "time_steps": 24})
+    data.pop("compare_shapes")
+    (data["insect"] if key == "body_mass_mg" else data["insect"]["wing"])[key] = value
+    refused(capsys, [write(tmp_path, data), "--out", tmp_path / "o"], fragment)
+    assert not (tmp_path / "o").exists()
