@@ -107,7 +107,7 @@ def _run(args) -> int:
         raise RunFolderError(args.out or args.resume, "--resume continues the run in its own folder: "
                              "give neither --out nor --replace with it")
     if args.resume and case.mode == "evaluate":
-        raise CaseError(args.case, "mode", "--resume applies to optimisation cases (mode: hover or level)")
+        raise CaseError(args.case, "mode", "--resume applies to optimisation cases (mode: hover, level or accelerating)")
     out_dir = Path(args.resume or args.out) if (args.resume or args.out) else default_folder("runs", case.name)
     with claim(out_dir, resume=bool(args.resume), replace=args.replace):
         if args.resume:  # the whole folder's record against the case, before any engine starts
@@ -300,6 +300,10 @@ def _validate(args) -> int:
     from .tools.thesis_comparison import format_option_effects, format_rows, option_effects, validation_rows
 
     res = model.Resolution(20, 200) if args.quick else None
+    if args.json:  # before the work: a path that cannot be written is refused at once
+        from .runs.folder import check_output_file
+
+        check_output_file(args.json)
     if args.options:
         rows = option_effects(_engine_for(EngineSettings()), res)
         print(format_option_effects(rows))
@@ -413,7 +417,10 @@ def _keys(args) -> int:
 
     text = cases_markdown()
     if args.write:
-        Path(args.write).write_text(text)
+        from .runs.files import atomic_write_bytes
+        from .runs.folder import check_output_file
+
+        atomic_write_bytes(check_output_file(args.write, "--write"), text.encode())
         print(f"wrote {args.write}")
     else:
         print(text, end="")
@@ -471,6 +478,10 @@ def _main(argv) -> int:
     except (CaseError, RunFolderError) as err:
         for line in str(err).splitlines():
             print(f"error: {line}", file=sys.stderr)
+        return 2
+    except OSError as err:  # a disk full, a name too long, no permission ...: one line naming the path
+        where = err.filename or "?"
+        print(f"error: {where}: {err.strerror or err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

@@ -47,11 +47,24 @@ def suggestion(name, allowed) -> str:
     return f" (did you mean '{near[0]}'?)" if near else ""
 
 
+def _yaml_number_hint(value) -> str:
+    """For text that is a number to Python but not to YAML 1.1 (1e-4, 6e1): how to write it."""
+    if not isinstance(value, str):
+        return ""
+    try:
+        x = float(value)
+    except ValueError:
+        return ""
+    if not math.isfinite(x):
+        return ""
+    return f" (YAML 1.1 reads {value} as text; write it with a decimal point and a signed exponent, {x:.6e})"
+
+
 def typed(path, key, value, kind):
     """`value` as a `kind` ("float", "int", "bool", "str"), or CaseError."""
     if kind == "float":
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise CaseError(path, key, f"must be a number, got {value!r}")
+            raise CaseError(path, key, f"must be a number, got {value!r}{_yaml_number_hint(value)}")
         value = float(value)
         if not math.isfinite(value):
             raise CaseError(path, key, f"must be finite, got {value!r}")
@@ -202,6 +215,10 @@ def options_from_mapping(path, data, prefix="model") -> model.ModelOptions:
         data["induced_flow"] = INDUCED_FLOW_BOOLEANS[legacy]
     options = section(path, data, prefix, MODEL_KEYS)
     induction = section(path, induction, f"{prefix}.induction", INDUCTION_KEYS)
+    if "initial" in induction and induction["initial"] > induction.get("limit", model.InductionSettings().limit):
+        raise CaseError(path, f"{prefix}.induction.initial", f"must not exceed the limit a_max "
+                                                             f"({induction.get('limit', model.InductionSettings().limit):g}), "
+                                                             f"got {induction['initial']!r}")
     momentum = section(path, momentum, f"{prefix}.momentum", MOMENTUM_KEYS)
     table = coefficient_table(path, f"{prefix}.coefficient_table", table)
     if (options.get("coefficients") == "table") != bool(table.alpha_deg):
@@ -216,8 +233,14 @@ def coefficient_table(path, key, data) -> model.CoefficientTable:
         return model.CoefficientTable()
     if not isinstance(data, dict) or set(data) != {"alpha_deg", "lift", "drag"}:
         raise CaseError(path, key, "must be a mapping with lists 'alpha_deg' (0 .. 90), 'lift' and 'drag'")
+    if not all(isinstance(data[k], list) for k in data):  # (a mapping was read as its keys)
+        raise CaseError(path, key, "'alpha_deg', 'lift' and 'drag' must be lists of numbers")
     try:
         columns = {k: tuple(float(typed(path, key, v, "float")) for v in data[k]) for k in data}
+        if any(d < 0 for d in columns["drag"]):
+            raise ValueError("drag must be >= 0 at every angle (a drag coefficient cannot push the wing forward)")
+        if columns["alpha_deg"] and columns["alpha_deg"][0] == 0 and columns["lift"][0] != 0:
+            raise ValueError(f"lift at alpha 0 must be 0 (C_L is odd in alpha), got {columns['lift'][0]!r}")
         return model.CoefficientTable(**columns)
     except TypeError:
         raise CaseError(path, key, "'alpha_deg', 'lift' and 'drag' must be lists of numbers") from None

@@ -474,6 +474,10 @@ def run(args) -> int:
         raise ValueError(f"--grid: {args.grid}: give 3 to {MAX_GRID} phases per cycle")
     out = Path(args.out or f"{Path(args.data).stem}_kinematics.yaml")
     _check_snippet_path(out, args.data)  # before any work: never the data itself, never another file
+    if args.json:
+        from ..runs.folder import check_output_file
+
+        check_output_file(args.json)
     columns = _read_columns(args.data)
     tcol = [c for c in TIME_COLUMNS if c in columns]
     if len(tcol) != 1:
@@ -496,7 +500,7 @@ def run(args) -> int:
     print(error_table(fits))
     snippet = case_snippet(fits, args.frequency_hz, betas)
     if len(fits) == 1:  # one pair: the kinematics block takes the keys directly
-        snippet = snippet.replace("  wing:\n", "").replace("\n    ", "\n  ").replace("#   wing:\n", "")
+        snippet = snippet.replace("#   wing:\n", "").replace("  wing:\n", "").replace("\n    ", "\n  ")
         snippet = snippet.replace("#     ", "#   ")
     from ..runs.files import atomic_write_bytes
 
