@@ -33,6 +33,7 @@ import re
 import shutil
 import signal
 import stat
+import tempfile
 
 from ..case.strict_yaml import one_line
 from .files import write_json
