@@ -44,7 +44,7 @@ def test_coupling_changes_the_hindwing_inflow_angle_as_eq_3_44_says(engine):
     psi_on, psi_off = on["inflow_angle_75_by_pair"][0, :, 1], off["inflow_angle_75_by_pair"][0, :, 1]
     a_f = on["axial_induction_75_by_pair"][0, :, 0]
     a_on, a_off = on["axial_induction_75_by_pair"][0, :, 1], off["axial_induction_75_by_pair"][0, :, 1]
-    ap_on, ap_off = on["radial_induction_75_by_pair"][0, :, 1], off["radial_induction_75_by_pair"][0, :, 1]
+    ap_on, ap_off = on["tangential_induction_75_by_pair"][0, :, 1], off["tangential_induction_75_by_pair"][0, :, 1]
     lhs = np.tan(psi_on) * (1 + a_off) * (1 - ap_on)
     rhs = np.tan(psi_off) * (1 + a_f) * (1 + a_on) * (1 - ap_off)
     np.testing.assert_allclose(lhs, rhs, rtol=1e-9, atol=1e-12)

@@ -307,7 +307,7 @@ def history_columns(on: dict, off: dict, case: Case) -> dict:
         cols[pre + "w_rel_75_m_s"] = on["w_rel_75_by_pair"][0, :, w]
         cols[pre + "w_rel_75_no_induction_m_s"] = off["w_rel_75_by_pair"][0, :, w]
         cols[pre + "axial_induction_75"] = on["axial_induction_75_by_pair"][0, :, w]
-        cols[pre + "radial_induction_75"] = on["radial_induction_75_by_pair"][0, :, w]
+        cols[pre + "tangential_induction_75"] = on["tangential_induction_75_by_pair"][0, :, w]
         for j, axis in enumerate("xyz"):
             cols[pre + f"tip_{axis}_over_R"] = on["tip_path_by_pair"][0, :, w, j]
         cols[pre + "weaving_angle_deg"] = on["weaving_angle_by_pair"][0, :, w] * deg_per_rad

@@ -7,7 +7,7 @@ give the engine's L/W and T/W.
 Arrays (docs/OUTPUTS.md): r_over_R, chord_m, dr_m per pair; cycle_fraction of the snapshots;
 per pair (prefix "forewing." / "hindwing." for two pairs, none for one):
 lift_per_span_N_per_m and thrust_per_span_N_per_m (both wings of the pair, earth frame, aerodynamic
-+ inertial as in Eq. 3-20), alpha_deg, axial_induction, radial_induction — each as `_mean` (cycle
++ inertial as in Eq. 3-20), alpha_deg, axial_induction, tangential_induction — each as `_mean` (cycle
 mean, trapezoidal rule as in docs/MODEL.md section 11; |alpha| for alpha) and `_snapshots`
 (SNAPSHOTS x n_span).
 """
@@ -63,7 +63,7 @@ def distributions(case) -> dict:
         out[prefix + "chord_m"] = geometry["c"]
         out[prefix + "dr_m"] = np.array(geometry["dr"])
         for q, x in (("lift_per_span_N_per_m", lift), ("thrust_per_span_N_per_m", thrust),
-                     ("alpha_deg", alpha), ("axial_induction", a[0]), ("radial_induction", ap[0])):
+                     ("alpha_deg", alpha), ("axial_induction", a[0]), ("tangential_induction", ap[0])):
             out[prefix + q + "_mean"] = _mean(np.abs(x) if q == "alpha_deg" else x)
             out[prefix + q + "_snapshots"] = x[steps]
     return out

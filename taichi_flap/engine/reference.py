@@ -89,7 +89,7 @@ HISTORY_KEYS = (
     "alpha_75",
     "w_rel_75",
     "axial_induction_75",
-    "radial_induction_75",
+    "tangential_induction_75",
     "tip_path",
 )
 # Tandem wings (§12): per-pair cycle means, shape (P, n_pairs), also for one pair (n_pairs = 1).
@@ -106,7 +106,7 @@ PAIR_HISTORY_KEYS = (
     "alpha_75_by_pair",
     "w_rel_75_by_pair",
     "axial_induction_75_by_pair",
-    "radial_induction_75_by_pair",
+    "tangential_induction_75_by_pair",
     "tip_path_by_pair",
     "power_aero_t_by_pair",
     "power_inertial_t_by_pair",
@@ -623,7 +623,7 @@ def solve_induction(v_y, v_z, cos_eta, sin_eta, eta, r_hat, sigma, C_t, wing: Wi
 
 
 def induction(flow: FlowState, geometry: dict, wing: Wing, options: ModelOptions, early_exit=True):
-    """Stage 3 (§6, thesis 3.2.3): axial and radial induction a, a' (P, T, S) of every element-step
+    """Stage 3 (§6, thesis 3.2.3): axial and tangential induction a, a' (a' acts on v_y, in the stroke plane; the thesis calls it radial) (P, T, S) of every element-step
     by `solve_induction`, and its counters {iterations, not_converged, limited, degenerate}, each
     (P, T·S). With induced_flow off or momentum: a = a' = 0 and no counters. For a hindwing flow.v_z already
     carries (1 + a_f), so ψ is that of Eq. 3-44."""
@@ -963,7 +963,7 @@ def evaluate_pair(params14, wing: Wing, *, m_insect, speed, rho, d_hat, options:
         alpha_75=loads.alpha[:, :, k75],
         w_rel_75=loads.w_abs[:, :, k75],
         axial_induction_75=a[:, :, k75],
-        radial_induction_75=ap[:, :, k75],
+        tangential_induction_75=ap[:, :, k75],
         tip_path=kin.span_earth,
         v_ind=mom.v,
         t_hat=mom.t_hat,
@@ -1145,12 +1145,12 @@ def evaluate(params, insect: Insect, flight: FlightCondition, options: ModelOpti
             alpha_75=np.array(fore["alpha_75"]),
             w_rel_75=np.array(fore["w_rel_75"]),
             axial_induction_75=np.array(fore["axial_induction_75"]),
-            radial_induction_75=np.array(fore["radial_induction_75"]),
+            tangential_induction_75=np.array(fore["tangential_induction_75"]),
             tip_path=np.array(fore["tip_path"]),
             alpha_75_by_pair=np.stack([res["alpha_75"] for res in results], axis=2),
             w_rel_75_by_pair=np.stack([res["w_rel_75"] for res in results], axis=2),
             axial_induction_75_by_pair=np.stack([res["axial_induction_75"] for res in results], axis=2),
-            radial_induction_75_by_pair=np.stack([res["radial_induction_75"] for res in results], axis=2),
+            tangential_induction_75_by_pair=np.stack([res["tangential_induction_75"] for res in results], axis=2),
             tip_path_by_pair=np.stack([res["tip_path"] for res in results], axis=2),  # (P, n_t, n_pairs, 3)
             power_aero_t_by_pair=np.stack([res["power_aero"] / m_insect for res in results], axis=2),
             power_inertial_t_by_pair=np.stack([res["power_inertial"] / m_insect for res in results], axis=2),

@@ -67,9 +67,11 @@ def induced_direction(beta, direction):
     raise ValueError(f"unknown induced_direction {direction!r}")
 
 
-def tip_loss_factor(r_hat, sin_phi, n_wing):
-    """Prandtl's factor F = (2/π) acos(exp(−(N/2)(1 − r̂)/(r̂ |sin φ|))) (Eq. M-4); 1 where sin φ = 0."""
-    s = np.abs(sin_phi)
+def tip_loss_factor(r_hat, sin_psi, n_wing):
+    """Prandtl's factor F = (2/π) acos(exp(−(N/2)(1 − r̂)/(r̂ |sin ψ|))) of the momentum model (Eq. M-4),
+    ψ the annulus's inflow angle; 1 where sin ψ = 0. (The thesis's own tip loss F_m, Eqs. 3-37, 3-38,
+    is reference.solve_induction's.)"""
+    s = np.abs(sin_psi)
     with np.errstate(divide="ignore", over="ignore"):
         x = np.where(s > 0.0, 0.5 * n_wing * (1.0 - r_hat) / (r_hat * np.where(s > 0.0, s, 1.0)), np.inf)
     return 2.0 / math.pi * np.arccos(np.exp(-x))
@@ -90,35 +92,35 @@ def solve_annuli(blade_thrust, area, U, r_hat, air_sq, air_dot_t, rho, n_wing, t
     blade_thrust: callable, v (P, S) -> cycle-mean blade-element force of each annulus along t̂ (N).
     area, U, air_sq, air_dot_t: (P, S); r_hat (S,). Returns v, the residual evaluations, converged (all (P, S));
     max_iterations bounds the Illinois steps after the 2-3 evaluations of the start.
-    The unknown is φ = atan(v/U); the residual (Eq. M-3) is
-    g(φ) = [blade_thrust − momentum_thrust] cos²φ / (ρ dA U²), decreasing through its root.
+    The unknown is the inflow angle ψ = atan(v/U) (not the stroke angle φ); the residual (Eq. M-3) is
+    g(ψ) = [blade_thrust − momentum_thrust] cos²φ / (ρ dA U²), decreasing through its root.
     """
     U = np.maximum(U, STILL_ELEMENT_SPEED)  # a still element (no flapping, no flight) has v = 0 at the root of g
 
-    def residual(phi):
-        v = U * np.tan(phi)
-        F = tip_loss_factor(r_hat, np.sin(phi), n_wing) if tip_loss else 1.0
+    def residual(psi):
+        v = U * np.tan(psi)
+        F = tip_loss_factor(r_hat, np.sin(psi), n_wing) if tip_loss else 1.0
         g = blade_thrust(v) - momentum_thrust(v, area, F, air_sq, air_dot_t, rho)
-        return g * np.cos(phi) ** 2 / (rho * area * U * U)
+        return g * np.cos(psi) ** 2 / (rho * area * U * U)
 
     # Start (Eq. M-3): g(0) is the blade-element thrust at no inflow; the hover momentum balance with
     # that thrust and F = 1, v = sign(g0) U sqrt(|g0| / 2), usually lies beyond the root (the thrust
-    # falls as v grows), so [0, phi_est] is a bracket; where it is not, the bracket is
-    # [phi_est, ±BRACKET], whose end has the known sign.
+    # falls as v grows), so [0, psi_est] is a bracket; where it is not, the bracket is
+    # [psi_est, ±BRACKET], whose end has the known sign.
     g0 = residual(np.zeros(U.shape))
-    phi_est = np.arctan(np.sign(g0) * np.sqrt(0.5 * np.abs(g0)))
-    g_est = residual(phi_est)
-    beyond = np.sign(g_est) == -np.sign(g0)  # [0, phi_est] brackets the root
+    psi_est = np.arctan(np.sign(g0) * np.sqrt(0.5 * np.abs(g0)))
+    g_est = residual(psi_est)
+    beyond = np.sign(g_est) == -np.sign(g0)  # [0, psi_est] brackets the root
     far = np.where(g0 > 0.0, BRACKET, -BRACKET)
     need_end = ~beyond & (g0 != 0.0) & (g_est != 0.0)
     g_far = residual(np.where(need_end, far, 0.0))
     evaluations = 2 + need_end.astype(np.int64)
     # the bracket: b the most recent point, a the other end, g(a) and g(b) of opposite signs
     a, g_a = np.where(beyond, 0.0, far), np.where(beyond, g0, g_far)
-    b, g_b = phi_est, g_est
+    b, g_b = psi_est, g_est
     exact = (g0 == 0.0) | (g_est == 0.0)
     bracketed = exact | (np.sign(g_a) == -np.sign(g_b))
-    x = np.where(g0 == 0.0, 0.0, phi_est)
+    x = np.where(g0 == 0.0, 0.0, psi_est)
     iterations = evaluations
     done = exact | ~bracketed  # without a sign change (never seen) the annulus is reported unconverged
     for _ in range(int(max_iterations)):

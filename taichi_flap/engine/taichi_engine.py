@@ -372,7 +372,7 @@ class Engine:
                 "alpha_75_by_pair": hist(b.H_ALPHA),
                 "w_rel_75_by_pair": hist(b.H_WREL),
                 "axial_induction_75_by_pair": hist(b.H_A),
-                "radial_induction_75_by_pair": hist(b.H_AP),
+                "tangential_induction_75_by_pair": hist(b.H_AP),
                 "tip_path_by_pair": tip,
                 # engine only: the kinematic angles phi, theta, eta (rad), (1, n_t, n_pairs)
                 "weaving_angle_by_pair": hist(b.H_PHI),
@@ -381,7 +381,7 @@ class Engine:
                 # engine only: inflow angle psi = atan2(w_z, |w_y|) at the 75 % element (Eq. 3-29, 3-44)
                 "inflow_angle_75_by_pair": hist(b.H_PSI),
             })
-            for key in ("alpha_75", "w_rel_75", "axial_induction_75", "radial_induction_75"):
+            for key in ("alpha_75", "w_rel_75", "axial_induction_75", "tangential_induction_75"):
                 out[key] = out[key + "_by_pair"][:, :, 0]
             out["tip_path"] = tip[:, :, 0, :]
         return out

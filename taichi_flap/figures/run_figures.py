@@ -21,6 +21,13 @@ from ..runs.warnings import bounds_of, on_bounds  # noqa: F401  (on_bounds: re-e
 from ..runs.names import ITERATION_HISTORY, SPANWISE, SWEEP_TABLE, TIME_HISTORY
 from ..runs.files import read_csv, read_json
 
+
+def _old_or_new(table, prefix, name):
+    """A column by its name, or by the name runs written before the rename used ("radial" for the
+    tangential induction a′, which acts in the stroke plane)."""
+    key = prefix + name
+    return table[key] if key in table else table[prefix + name.replace("tangential", "radial")]
+
 def load_run(run_dir, table=TIME_HISTORY):
     """A run folder's path, its summary.json and one of its CSV tables."""
     run_dir = Path(run_dir)
@@ -209,8 +216,8 @@ def spanwise_figure(s, arrays, path, formats=("png",)) -> Path:
         which = f", {name}" if name else ""
         bi.plot(arrays[pre + "r_over_R"], arrays[pre + "axial_induction_mean"], color=ps.COLOURS["induction_axial"],
                 ls=ps.PAIR_STYLE[key], lw=1.0, label="mean a" + which)
-        bi.plot(arrays[pre + "r_over_R"], arrays[pre + "radial_induction_mean"],
-                color=ps.COLOURS["induction_radial"], ls=ps.PAIR_STYLE[key], lw=1.0, label="mean a′" + which)
+        bi.plot(arrays[pre + "r_over_R"], _old_or_new(arrays, pre, "tangential_induction_mean"),
+                color=ps.COLOURS["induction_tangential"], ls=ps.PAIR_STYLE[key], lw=1.0, label="mean a′" + which)
     bi.set_ylabel("mean induction factor (-)")
     bi.grid(False)
     ps.legend_right(a, fontsize=7)
@@ -253,8 +260,8 @@ def induction_figure(s, h, path, formats=("png",)) -> Path:
         which = f", {name}" if name else ""
         ax.plot(x, h[pre + "axial_induction_75"], color=ps.COLOURS["induction_axial"], ls=ps.PAIR_STYLE[key],
                 label="axial a" + which)
-        ax.plot(x, h[pre + "radial_induction_75"], color=ps.COLOURS["induction_radial"], ls=ps.PAIR_STYLE[key],
-                label="radial a′" + which)
+        ax.plot(x, _old_or_new(h, pre, "tangential_induction_75"), color=ps.COLOURS["induction_tangential"], ls=ps.PAIR_STYLE[key],
+                label="tangential a′" + which)
     ind = s.get("induction", {})
     ax.set(ylabel=f"induction factor at {_station(s)} (-)",
            title=f"{s['case']}: induction factors; {100 * ind.get('limited_fraction', float('nan')):.1f} % "

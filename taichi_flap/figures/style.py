@@ -33,7 +33,7 @@ FORMATS = ("png", "pdf", "svg")
 COLOURS = {
     "lift": "C0", "thrust": "C3", "aero": "C1", "inertial": "C2", "total": "k",
     "weaving": "C0", "flapping": "C2", "pitching": "C1", "alpha": "C4", "induction_axial": "C0",
-    "induction_radial": "C5", "power": "C1", "efficiency": "C4", "feasible": "C2", "infeasible": "C3",
+    "induction_tangential": "C5", "power": "C1", "efficiency": "C4", "feasible": "C2", "infeasible": "C3",
 }
 # what a line style means, in every figure
 PAIR_STYLE = {"fore": "-", "hind": "--", "": "-"}

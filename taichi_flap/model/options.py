@@ -39,7 +39,7 @@ class Option:
 OPTIONS = (
     Option("induced_flow", ("momentum", "thesis", "off"),
            "induced flow: momentum balance of each annulus of the swept disc, additive and cycle-mean "
-           "(Eqs. M-1..M-8), the thesis's axial/radial induction factors (Eqs. 3-29..3-44), or none",
+           "(Eqs. M-1..M-8), the thesis's axial and tangential (in-plane) induction factors a, a′ (Eqs. 3-29..3-44), or none",
            codes=(2, 1, 0)),
     Option("tip_loss", (True, False),
            "Prandtl tip loss: F_m of Eqs. 3-37, 3-38 (thesis) or F of Eq. M-4 (momentum)", codes=(1, 0)),

@@ -62,7 +62,7 @@ def run_plunge(case: Case, out_dir, engine, figures=True, pdf=False) -> dict:
         "lift_to_weight": on["lift_to_weight_t"][0], "lift_to_weight_no_induction": off["lift_to_weight_t"][0],
         "alpha_75_deg": a_on, "alpha_75_no_induction_deg": a_off,
         "w_rel_75_m_s": w_on, "w_rel_75_no_induction_m_s": w_off,
-        "axial_induction_75": on["axial_induction_75"][0], "radial_induction_75": on["radial_induction_75"][0],
+        "axial_induction_75": on["axial_induction_75"][0], "tangential_induction_75": on["tangential_induction_75"][0],
     }
     write_csv(out_dir / "plunge.csv", cols)
     f = float(case.parameters[0])
