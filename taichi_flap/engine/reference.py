@@ -733,14 +733,17 @@ class ElementLoads:
     Fz_inertia: np.ndarray
 
 
+def added_masses(c, thickness, rho):
+    """m11 = ¼πρ b_t², m22 = ¼πρ c² (Eq. 3-18): the added masses of a plate of chord c and thickness b_t."""
+    return 0.25 * math.pi * rho * thickness**2, 0.25 * math.pi * rho * c**2
+
+
 def aero_forces(u, v, alpha, c, deta, a_u, a_v, wing: Wing, C_t, rho, options: ModelOptions):
     """Aerodynamic force per unit span in the blade frame (F_y, F_z): circulation (Eqs. 3-13, 3-17),
     added mass (Eqs. 3-14, 3-18) and viscous drag (Eqs. 3-16, 3-34), with the steady C_L, C_D of
     `force_coefficients` (the thesis's forms or another `coefficients` model)."""
     w_abs = np.sqrt(u**2 + v**2)
-    b_t = wing.thickness
-    m11 = 0.25 * math.pi * rho * b_t**2  # Eq. 3-18
-    m22 = 0.25 * math.pi * rho * c**2  # Eq. 3-18
+    m11, m22 = added_masses(c, wing.thickness, rho)  # Eq. 3-18
     CL, CD = force_coefficients(alpha, C_t, wing, options)  # Eqs. 3-33, 3-34 or the `coefficients` model
     if options.rotational_force == "thin_airfoil":  # Eq. 3-17 from thin-airfoil theory (docs/MODEL.md §8)
         lead = np.clip(-u / np.maximum(w_abs * ROTATION_EDGE_BAND, 1e-30), -1.0, 1.0)  # +1: leading edge first
@@ -779,8 +782,7 @@ def element_loads(kin: PairKinematics, flow: FlowState, a, ap, geometry: dict, w
     c = geometry["c"][None, None, :]
     w_abs = np.sqrt(u**2 + v**2)
     b_t = wing.thickness
-    m11 = 0.25 * math.pi * rho * b_t**2  # Eq. 3-18
-    m22 = 0.25 * math.pi * rho * c**2  # Eq. 3-18
+    m11, m22 = added_masses(c, b_t, rho)  # Eq. 3-18
     I_a = math.pi * rho * (c**2 + b_t**2) ** 2 / 128.0  # Eq. 3-18
     Fy_aero, Fz_aero = aero_forces(u, v, alpha, c, deta, flow.a_u, flow.a_v, wing, geometry["C_t"], rho, options)
     torque = (
