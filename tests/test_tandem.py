@@ -68,9 +68,11 @@ def test_dragonfly_regression(engine, induced_flow):
     assert got == pytest.approx(PINNED[induced_flow], rel=1e-6)
 
 
-PINNED = {  # L/W, T/W, P/W, hindwing L/W
-    "thesis": (0.6106282957, 0.1450130257, 34.79730071, 0.2882656384),
-    "momentum": (1.098491087, 0.331271247, 42.32101909, 0.5647307573),  # docs/MODEL.md 6b defaults
+PINNED = {  # L/W, T/W, P/W, hindwing L/W; re-pinned for the derived rotational term (issue 20, rotational_force:
+    # thin_airfoil; with the printed Eq. 3-17: thesis 0.6106282957, 0.1450130257, 34.79730071, 0.2882656384,
+    # momentum 1.098491087, 0.331271247, 42.32101909, 0.5647307573)
+    "thesis": (0.7580137433, -0.04597478483, 30.6050959, 0.4088561415),
+    "momentum": (1.136535633, 0.1286756291, 37.2306225, 0.5805416175),  # docs/MODEL.md 6b defaults
 }
 
 
