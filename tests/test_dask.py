@@ -158,6 +158,9 @@ def test_a_failing_task_is_reported_with_its_condition(tmp_path, cluster, capsys
     refused before any task starts, taichi_flap.run_folder.claim.)"""
     case = study_case(tmp_path, sweep={"speed_m_s": [4.0, 5.0]})
     (tmp_path / "run").mkdir()
+    from taichi_flap import run_folder
+
+    run_folder.write_record(tmp_path / "run", case, "sweep")  # a sweep of this case's to resume (issue 22 H2)
     (tmp_path / "run" / "V_5").write_text("in the way")
     s = run_sweep(case, tmp_path / "run", executor=DaskExecutor(cluster[0].scheduler_address), figures=False,
                   resume=True)
