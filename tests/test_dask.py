@@ -158,7 +158,7 @@ def test_a_failing_task_is_reported_with_its_condition(tmp_path, cluster, capsys
     refused before any task starts, taichi_flap.runs.folder.claim.)"""
     case = study_case(tmp_path, sweep={"speed_m_s": [4.0, 5.0]})
     (tmp_path / "run").mkdir()
-    from taichi_flap import run_folder
+    from taichi_flap.runs import folder as run_folder
 
     run_folder.write_record(tmp_path / "run", case, "sweep")  # a sweep of this case's to resume (issue 22 H2)
     (tmp_path / "run" / "V_5").write_text("in the way")

@@ -900,7 +900,7 @@ def test_every_api_keyword_mutated_is_refused_in_one_line_or_accepted(tmp_path):
     for a key or pair that does not exist, or a value the case loader would accept."""
     from taichi_flap import api
     from taichi_flap.case import CaseError
-    from taichi_flap.model.parameters import BY_KEY, FIELD_ALIASES
+    from taichi_flap.model.insect.parameters import BY_KEY, FIELD_ALIASES
 
     case = api.load_case(tiny_eval(tmp_path))
     accepted = refused_n = 0
