@@ -50,6 +50,10 @@ DEFAULT_MAX_ITERATIONS = 100
 FULL_GRID_MARGIN = 10.0  # the last polish aims 10 x the feasibility tolerance inside: strictly feasible
 # there for Deb's rule (a cost of lambda x 1e-5: 4e-4 W/kg for the hawk moth's lift)
 RESTARTS = 2  # SLSQP restarted from its end where that is infeasible, at most this often
+FINAL_FTOL = 1e-10  # SLSQP's ftol on the final (full-grid) polish: with the default 1e-6 (tolerance**2) SLSQP
+# stopped the hawk-moth polishes at KKT residuals of 1.01-1.04e-3, just above the 1e-3 tolerance
+NOISE_FTOL_FACTOR = 10.0  # ftol is never set below this times the measured relative noise
+REFINE = 2  # SLSQP restarted from its (feasible) end while the certificate fails, at most this often
 TARGET_MARGIN = 0.1  # SLSQP aims at c >= 0.1 x feasibility_tolerance: c >= 0 exactly at its end (Deb's rule
 # elsewhere counts any c < 0 as infeasible), a shift of the optimum far below the tolerances
 
@@ -205,16 +209,31 @@ def _rank(feasible, fun, violation):
     return (0, fun) if feasible else (1, violation)
 
 
+def _not_worse_than_start(scaled, u, f, c, u_start, feasibility_tolerance):
+    """(u, f, c), or the start where that ranks better by Deb's rule (a polish never ends worse)."""
+    f0, c0 = scaled.values(u_start)
+
+    def rank(f_, c_):
+        violation = float(max(0.0, -np.min(c_, initial=0.0)))
+        return _rank(violation <= feasibility_tolerance and np.isfinite(f_), f_, violation)
+    if rank(f0, c0) < rank(f, c):
+        return np.asarray(u_start, float), f0, c0
+    return u, f, c
+
+
 def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[int, tuple]] = None,
            step: Optional[float] = None, max_iterations: int = DEFAULT_MAX_ITERATIONS,
            tolerance: float = KKT_TOLERANCE, feasibility_tolerance: float = FEASIBILITY_TOLERANCE,
            ftol: Optional[float] = None, margin: Optional[float] = None,
-           max_evaluations: Optional[int] = None) -> PolishResult:
+           max_evaluations: Optional[int] = None, refine: int = 0) -> PolishResult:
     """Polish x0 (problem units) on ``fun`` within [lower, upper]: SLSQP for each combination of the
     integer dimensions' allowed values, the best kept by Deb's rule, with its KKT certificate
     (taichi_flap.optimise.certificate; ``tolerance`` is the certificate's). ``step``: the
     finite-difference step in scaled coordinates (None: the noise rule of the module docstring).
-    ``ftol``: SLSQP's objective tolerance (relative; default tolerance**2, floored at 1e-12).
+    ``ftol``: SLSQP's objective tolerance (relative; default tolerance**2), floored at 1e-12 and at
+    NOISE_FTOL_FACTOR x the noise measured at the start.
+    ``refine``: while the certificate fails at SLSQP's (feasible) end, SLSQP is restarted from there
+    (a fresh quasi-Newton matrix) at most this often, within the budget.
     ``margin``: SLSQP aims at c >= margin (default TARGET_MARGIN x feasibility_tolerance).
     ``max_evaluations``: budget of members over all integer values; when spent, SLSQP stops and the
     best point evaluated so far is kept (the certificate's own batch is allowed beyond it)."""
@@ -226,7 +245,7 @@ def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[i
     integers = {int(k): tuple(v) for k, v in (integers or {}).items()}
     cont = np.array([j for j in range(x0.size) if j not in integers], dtype=int)
     counter = _Counter(fun, max_evaluations)
-    ftol = max(1e-12, tolerance ** 2) if ftol is None else ftol
+    ftol_asked = tolerance ** 2 if ftol is None else float(ftol)
     margin = TARGET_MARGIN * feasibility_tolerance if margin is None else float(margin)
     kept, tried, total_iterations = None, [], 0
     combinations = list(itertools.product(*[integers[k] for k in sorted(integers)])) or [()]
@@ -245,6 +264,7 @@ def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[i
         noise = scaled.noise(u0, f_scale)
         counter.enforce = True
         scaled.step = float(step) if step is not None else step_for_noise(noise)
+        ftol = max(1e-12, ftol_asked, NOISE_FTOL_FACTOR * noise if math.isfinite(noise) else 0.0)
 
         def objective(u):
             return scaled.values(u)[0] / f_scale
@@ -279,9 +299,36 @@ def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[i
             # SLSQP ended (slightly) infeasible, e.g. at its iteration limit: the best point it has
             # evaluated by Deb's rule, strictly feasible first (the start among them), is kept
             u, f, c = scaled.incumbent(feasibility_tolerance)
+        else:
+            u, f, c = _not_worse_than_start(scaled, u, f, c, u0, feasibility_tolerance)
         grad, jac = scaled.derivatives(u)
         cert = kkt_certificate(u, grad, c, jac, f_scale=f_scale, tolerance=tolerance,
                                feasibility_tolerance=feasibility_tolerance)
+        for _ in range(int(refine)):  # restart SLSQP from its end while the certificate fails
+            if cert.certified or (counter.max_evaluations is not None and
+                                  counter.evaluations + 2 * (2 * cont.size + 1) > counter.max_evaluations):
+                break
+            counter.enforce = True
+            try:
+                res = minimize(objective, u, jac=gradient, method="SLSQP", bounds=[(0.0, 1.0)] * cont.size,
+                               constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],
+                               options={"maxiter": int(max_iterations), "ftol": ftol})
+                total_iterations += int(res.nit)
+                message = str(res.message) + " (refined)"
+                u_new = np.clip(np.asarray(res.x, float), 0.0, 1.0)
+            except BudgetExhausted:
+                u_new = scaled.incumbent(feasibility_tolerance)[0]
+            counter.enforce = False
+            f_new, c_new = scaled.values(u_new)
+            if not (np.min(c_new, initial=0.0) >= -feasibility_tolerance and np.isfinite(f_new)):
+                u_new, f_new, c_new = scaled.incumbent(feasibility_tolerance)
+            u_new, f_new, c_new = _not_worse_than_start(scaled, u_new, f_new, c_new, u, feasibility_tolerance)
+            if np.array_equal(u_new, u):
+                break
+            u, f, c = u_new, f_new, c_new
+            grad, jac = scaled.derivatives(u)
+            cert = kkt_certificate(u, grad, c, jac, f_scale=f_scale, tolerance=tolerance,
+                                   feasibility_tolerance=feasibility_tolerance)
         feasible = bool(np.min(c, initial=0.0) >= -feasibility_tolerance)
         violation = float(max(0.0, -np.min(c, initial=0.0)))
         tried.append((dict(zip(sorted(integers), combo)), float(f), feasible, cert.certified))
@@ -338,8 +385,9 @@ def distinct_starts(positions, costs, violations, lower, upper, count, separatio
 class PhaseResult:
     starts: list  # PolishResult of each start on the search grid
     best_start: int  # index into starts of the one kept
-    full: Optional[PolishResult]  # the kept one polished again on the full grid (None: one grid only)
-    final: PolishResult  # full (never worse than chosen.x on the full grid by Deb's rule), else chosen
+    full: PolishResult  # the kept one polished again on the full grid (the final polish; on the search
+    # grid where that is the full grid)
+    final: PolishResult  # = full (never worse than chosen.x on the full grid by Deb's rule)
     evaluations: int  # all members, both grids
     full_evaluations: int  # of them on the full grid
     iterations: int  # SLSQP iterations, all polishes
@@ -352,10 +400,14 @@ def rank_of(r: PolishResult) -> tuple:
 
 def polish_phase(search_fun: BatchFunction, starts, lower, upper, *, integers=None,
                  full_fun: Optional[BatchFunction] = None, report: Optional[Callable[[str], None]] = None,
-                 max_evaluations: Optional[int] = None, **options) -> PhaseResult:
+                 max_evaluations: Optional[int] = None, final_ftol: float = FINAL_FTOL, final_refine: int = REFINE,
+                 **options) -> PhaseResult:
     """Polish each start on ``search_fun`` (integers enumerated), keep the best by Deb's rule, polish
-    it again on ``full_fun`` (the full grid) with its integers held; ``options`` go to ``polish``.
-    ``max_evaluations``: the whole phase's budget, an equal share for each start and the full grid."""
+    it again on ``full_fun`` (the full grid; None: the search grid is the full grid, ``search_fun``
+    again) with its integers held, SLSQP's ftol ``final_ftol`` and up to ``final_refine`` restarts
+    while the certificate fails (the final polish, whose certificate is reported); ``options`` go
+    to ``polish``. ``max_evaluations``: the whole phase's budget, an equal share for each start,
+    the final polish the rest (at least one share)."""
     integers = dict(integers or {})
     share = None if max_evaluations is None else max(1, int(max_evaluations) // (len(starts) + 1))
     results = []
@@ -368,18 +420,35 @@ def polish_phase(search_fun: BatchFunction, starts, lower, upper, *, integers=No
                    f"{r.evaluations} evaluations, {r.integers}")
     best = min(range(len(results)), key=lambda k: rank_of(results[k]))
     chosen = results[best]
-    full = None
-    if full_fun is not None:
-        held = {k: (int(round(chosen.x[k])),) for k in integers}
-        tol = options.get("feasibility_tolerance", FEASIBILITY_TOLERANCE)
-        full = polish(full_fun, chosen.x, lower, upper, integers=held, margin=FULL_GRID_MARGIN * tol,
-                      max_evaluations=share, **options)
+    held = {k: (int(round(chosen.x[k])),) for k in integers}
+    tol = options.get("feasibility_tolerance", FEASIBILITY_TOLERANCE)
+    used = sum(r.evaluations for r in results)
+    if not chosen.message.startswith("Optimization terminated"):  # its share ran out (or its iterations):
+        # the best start is continued on the search grid, integers held, with half of what is left
+        left = None if max_evaluations is None else max(share, (int(max_evaluations) - used) // 2)
+        more = polish(search_fun, chosen.x, lower, upper, integers=held, max_evaluations=left, **options)
+        used += more.evaluations
         if report:
-            report(f"polish (full grid): objective {full.fun:.6g}, {'feasible' if full.feasible else 'INFEASIBLE'}, "
-                   f"KKT {full.certificate.stationarity:.2g}, {full.evaluations} evaluations, "
-                   f"least constraint slack {np.min(full.constraints, initial=np.inf):.3g}, SLSQP: {full.message}")
-    final = full if full is not None else chosen  # full starts at chosen.x and keeps it unless better (Deb)
-    evaluations = sum(r.evaluations for r in results) + (full.evaluations if full else 0)
-    iterations = sum(r.iterations for r in results) + (full.iterations if full else 0)
+            report(f"polish {best + 1}/{len(starts)} continued (search grid): objective {more.fun:.6g}, "
+                   f"{'feasible' if more.feasible else 'INFEASIBLE'}, KKT {more.certificate.stationarity:.2g}, "
+                   f"{more.evaluations} evaluations, SLSQP: {more.message}")
+        extra_iterations = more.iterations
+        if rank_of(more) <= rank_of(chosen):
+            chosen = more
+    else:
+        extra_iterations = 0
+    rest = None if max_evaluations is None else max(share, int(max_evaluations) - used)
+    final_options = {k: v for k, v in options.items() if k != "ftol"}
+    full = polish(full_fun if full_fun is not None else search_fun, chosen.x, lower, upper, integers=held,
+                  margin=FULL_GRID_MARGIN * tol if full_fun is not None else None, max_evaluations=rest,
+                  ftol=final_ftol, refine=final_refine, **final_options)
+    if report:
+        report(f"polish ({'full' if full_fun is not None else 'search = full'} grid): objective {full.fun:.6g}, "
+               f"{'feasible' if full.feasible else 'INFEASIBLE'}, "
+               f"KKT {full.certificate.stationarity:.2g}, {full.evaluations} evaluations, "
+               f"least constraint slack {np.min(full.constraints, initial=np.inf):.3g}, SLSQP: {full.message}")
+    final = full  # full starts at chosen.x and keeps it unless better (Deb)
+    evaluations = used + full.evaluations
+    iterations = sum(r.iterations for r in results) + extra_iterations + full.iterations
     return PhaseResult(starts=results, best_start=best, full=full, final=final, evaluations=evaluations,
-                       full_evaluations=full.evaluations if full else 0, iterations=iterations)
+                       full_evaluations=full.evaluations, iterations=iterations)

@@ -11,6 +11,8 @@ The result of a multi-start (DIR/summary.json, kind "multistart", and multistart
   ones the smallest violation);
 - the spread across seeds of the objective and of every free parameter (phases, and the hindwing's
   phase lead, on the circle: the shortest arc holding every seed's value);
+- each seed's certificate in brief (optimiser, certified, KKT residual, evaluations with the
+  polish's) and the list of certified seeds;
 - which seeds agree with the best: feasible, with an objective within `agreement_tolerance`
   (relative, default 1 %) of the best's. Why 1 %: twice the 0.5 % grid error allowed on the search
   grid (optimise.search_margin); closer optima cannot be told apart by the search. Each seed's
@@ -245,7 +247,7 @@ def multistart_summary(case, outcomes, condition="") -> dict:
                      "lift_to_weight": s["lift_to_weight"], "thrust_to_weight": s["thrust_to_weight"],
                      "power_to_weight_W_per_kg": s["power_to_weight_W_per_kg"]["total"],
                      "stop_reason": s["stop_reason"], "iterations": s["iterations"],
-                     "evaluations": s["evaluations"], "wall_time_s": s["wall_time_s"]})
+                     "evaluations": s["evaluations"], "wall_time_s": s["wall_time_s"], **_certificate_of(s)})
     objective = _spread(values)
     objective["relative_spread"] = objective["spread"] / abs(best_value) if best_value else None
     spread = {"objective": objective, "parameters": {}}
@@ -259,8 +261,20 @@ def multistart_summary(case, outcomes, condition="") -> dict:
     out.update(objective={"name": obj.name, "unit": obj.unit, "sense": "min" if obj.sense > 0 else "max",
                           "figure": s_best["flight_mode"]["objective"]},
                best_seed=best.task.seed, best_folder=best.task.out_dir, best_objective=best_value,
-               agreeing_seeds=[r["seed"] for r in runs if r["agrees_with_best"]], runs=runs, spread=spread)
+               agreeing_seeds=[r["seed"] for r in runs if r["agrees_with_best"]],
+               certified_seeds=[r["seed"] for r in runs if r["certified"]], runs=runs, spread=spread)
     return out
+
+
+def _certificate_of(summary) -> dict:
+    """A seed's certificate in brief (its summary.json `certificate`, docs/OUTPUTS.md): optimiser,
+    certified, KKT stationarity residual, all evaluations and the polish's."""
+    cert = summary.get("certificate") or {}
+    kkt = cert.get("kkt") or {}
+    return {"optimiser": cert.get("optimiser"), "certified": bool(cert.get("certified", False)),
+            "kkt_stationarity": kkt.get("stationarity"),
+            "total_evaluations": cert.get("evaluations", summary["evaluations"]),
+            "polish_evaluations": cert.get("polish_evaluations", 0)}
 
 
 def write_multistart(folder, ms, figures=True):
@@ -273,7 +287,9 @@ def write_multistart(folder, ms, figures=True):
     cols = {k: np.array([float(r[k]) for r in runs]) for k in
             ("seed", "objective", "feasible", "violation", "agrees_with_best", "max_parameter_distance_from_best",
              "lift_to_weight", "thrust_to_weight", "power_to_weight_W_per_kg", "iterations", "evaluations",
-             "wall_time_s")}
+             "wall_time_s", "certified", "total_evaluations", "polish_evaluations")}
+    cols["kkt_stationarity"] = np.array([np.nan if r["kkt_stationarity"] is None else float(r["kkt_stationarity"])
+                                         for r in runs])
     for k, p in ms["spread"]["parameters"].items():
         cols[k] = np.array(p["values"])
     write_csv(folder / "multistart.csv", cols)
@@ -289,7 +305,8 @@ def condition_columns(ms) -> dict:
         return {}
     o = ms["spread"]["objective"]
     return {"seeds": len(ms["runs"]), "best_seed": ms["best_seed"], "objective_min": o["min"],
-            "objective_max": o["max"], "objective_spread": o["spread"], "seeds_agreeing": len(ms["agreeing_seeds"])}
+            "objective_max": o["max"], "objective_spread": o["spread"], "seeds_agreeing": len(ms["agreeing_seeds"]),
+            "seeds_certified": len(ms.get("certified_seeds", []))}
 
 
 def format_multistart(ms) -> str:
@@ -301,13 +318,15 @@ def format_multistart(ms) -> str:
     lines = [f"  {ms['condition'] or ms['case']}: best seed {ms['best_seed']}, {obj['name']} = "
              f"{ms['best_objective']:.4g}{unit}; spread over {len(ms['runs'])} seeds "
              f"{ms['spread']['objective']['spread']:.3g}{unit}; agree within {100 * ms['agreement_tolerance']:g} %: "
-             f"seeds {ms['agreeing_seeds']}"]
+             f"seeds {ms['agreeing_seeds']}; certified: seeds {ms.get('certified_seeds', [])}"]
     for r in ms["runs"]:
         lines.append(f"    seed {r['seed']:>4}: {obj['name']} = {r['objective']:.4g}{unit}  "
                      f"{'feasible' if r['feasible'] else 'INFEASIBLE'}  L/W {r['lift_to_weight']:.3f}  "
                      f"P/W {r['power_to_weight_W_per_kg']:.2f} W/kg  max parameter distance "
                      f"{100 * r['max_parameter_distance_from_best']:.0f} % of range"
-                     + ("  (agrees)" if r["agrees_with_best"] else ""))
+                     + ("  (agrees)" if r["agrees_with_best"] else "")
+                     + ("  certified" if r.get("certified") else "  not certified")
+                     + (f" (KKT {r['kkt_stationarity']:.2g})" if r.get("kkt_stationarity") is not None else ""))
     wide = sorted(ms["spread"]["parameters"].items(), key=lambda kv: -kv[1]["spread_fraction_of_range"])[:3]
     lines.append("    widest spread: " + ", ".join(f"{k} {p['spread']:.3g} ({100 * p['spread_fraction_of_range']:.0f} %)"
                                                   for k, p in wide))
