@@ -8,6 +8,7 @@ pytest.importorskip("scipy")
 
 from taichi_flap.case import load_case
 from taichi_flap.drivers.optimisation import run_optimisation
+from taichi_flap.optimise.certificate import FEASIBILITY_TOLERANCE, KKT_TOLERANCE
 from conftest import CASES
 
 
@@ -52,6 +53,21 @@ def test_the_polished_optimum_is_feasible_and_not_worse_than_the_swarms(thesis_a
     assert cert["certified"] == (cert["reasons"] == [])
     codes = [w["code"] for w in polished["warnings"]]
     assert ("not_certified" in codes) == (not cert["certified"])
+
+
+def test_the_polished_optimum_is_certified_below_the_documented_tolerance(thesis_and_polished):
+    """The final (full-grid) polish converges past the KKT tolerance: the residuals themselves are
+    checked against the documented numbers (docs/OPTIMISATION.md: 1e-3, 1e-6), not only the flag."""
+    _, polished = thesis_and_polished
+    cert = polished["certificate"]
+    assert KKT_TOLERANCE == 1e-3 and FEASIBILITY_TOLERANCE == 1e-6  # as documented
+    assert cert["kkt"]["tolerance"] == 1e-3 and cert["kkt"]["feasibility_tolerance"] == 1e-6
+    assert cert["kkt"]["stationarity"] <= 1e-3
+    assert cert["kkt"]["complementarity"] <= 1e-3
+    assert cert["kkt"]["feasibility"] <= 1e-6
+    assert cert["certified"] and cert["reasons"] == []
+    assert "not_certified" not in [w["code"] for w in polished["warnings"]]
+    assert polished["feasible_at_full_resolution"]
 
 
 def test_the_thesis_pso_is_flagged_as_not_certified(thesis_and_polished):
