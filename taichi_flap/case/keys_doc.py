@@ -101,10 +101,12 @@ MEANINGS = {
                      "else a LocalCluster)",
         "polish": "after the swarm, a local SLSQP polish on the search grid, then on the full grid, with its KKT "
                   "certificate (summary.json `certificate`); false: the thesis PSO as printed",
-        "polish_starts": "the best distinct personal bests of the swarm polished on the search grid; the best kept",
+        "polish_starts": "the best distinct personal bests of the swarm polished on the search grid; the best kept "
+                         "(continued there if its share ran out), then polished on the full grid to SLSQP ftol 1e-10",
         "polish_max_iterations": "SLSQP iterations per polish (per start and integer value)",
-        "polish_budget": "the polish evaluates at most this times the swarm's evaluations (an equal share per start and "
-                         "for the full grid; when spent the best point so far is kept)",
+        "polish_budget": "the polish evaluates at most this times the swarm's evaluations (an equal share per start; "
+                         "the best start's continuation half of what is left, the full grid the rest; when spent the "
+                         "best point so far is kept)",
         "kkt_tolerance": "certified when the KKT residuals (relative objective change per box width) are below this",
     },
 }

@@ -53,9 +53,9 @@ class OptimiseSettings:
     scheduler: str | None = None  # executor dask: tcp://HOST:PORT of a running scheduler
     # the local polish after the swarm (taichi_flap.optimise.polish; off: the thesis PSO as printed)
     polish: bool = True
-    polish_starts: int = 4  # distinct personal bests polished on the search grid, the best kept
+    polish_starts: int = 8  # distinct personal bests polished on the search grid, the best kept
     polish_max_iterations: int = 100  # SLSQP iterations per polish (and per integer value)
-    polish_budget: float = 1.0  # the polish's evaluations at most this times the swarm's (equal shares)
+    polish_budget: float = 1.5  # the polish's evaluations at most this times the swarm's (an equal share per start)
     kkt_tolerance: float = KKT_TOLERANCE  # the certificate's tolerance (taichi_flap.optimise.certificate)
 
 
