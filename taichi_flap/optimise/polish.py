@@ -53,6 +53,8 @@ RESTARTS = 2  # SLSQP restarted from its end where that is infeasible, at most t
 FINAL_FTOL = 1e-10  # SLSQP's ftol on the final (full-grid) polish: with the default 1e-6 (tolerance**2) SLSQP
 # stopped the hawk-moth polishes at KKT residuals of 1.01-1.04e-3, just above the 1e-3 tolerance
 NOISE_FTOL_FACTOR = 10.0  # ftol is never set below this times the measured relative noise
+MIN_GRADIENTS_PER_START = 10  # polish_phase polishes no more starts than the budget affords this many
+# gradients each (one more share for the full grid): on tiny test swarms, one start
 REFINE = 2  # SLSQP restarted from its (feasible) end while the certificate fails, at most this often
 TARGET_MARGIN = 0.1  # SLSQP aims at c >= 0.1 x feasibility_tolerance: c >= 0 exactly at its end (Deb's rule
 # elsewhere counts any c < 0 as infeasible), a shift of the optimum far below the tolerances
@@ -409,6 +411,17 @@ def polish_phase(search_fun: BatchFunction, starts, lower, upper, *, integers=No
     to ``polish``. ``max_evaluations``: the whole phase's budget, an equal share for each start,
     the final polish the rest (at least one share)."""
     integers = dict(integers or {})
+    starts = list(starts)
+    if max_evaluations is not None and len(starts) > 1:  # no more starts than the budget affords
+        d = len(np.atleast_1d(lower))
+        per_start = MIN_GRADIENTS_PER_START * (2 * (d - len(integers)) + 1) * \
+            max(1, math.prod(len(v) for v in integers.values()))
+        affordable = max(1, int(max_evaluations) // per_start - 1)
+        if affordable < len(starts):
+            if report:
+                report(f"polish: {affordable} of {len(starts)} starts (a budget of {int(max_evaluations)} "
+                       f"evaluations affords {MIN_GRADIENTS_PER_START} gradients per start and the full grid)")
+            starts = starts[:affordable]
     share = None if max_evaluations is None else max(1, int(max_evaluations) // (len(starts) + 1))
     results = []
     for k, x0 in enumerate(starts):
