@@ -253,6 +253,47 @@ def test_multistart_summary_spread_and_agreement():
     assert ms["runs"][0]["max_parameter_distance_from_best"] == pytest.approx(0.1)  # 1 Hz of a 10 Hz range
 
 
+def test_multistart_summary_reports_each_seeds_certificate():
+    """certified_seeds and each run's certificate in brief (docs/OUTPUTS.md, Multi-start run); a seed
+    without a certificate (an older run folder) counts as not certified."""
+    from types import SimpleNamespace
+
+    from taichi_flap.studies.executors import Outcome
+
+    def summary(power, certificate):
+        s = {"flight_mode": {"objective": "min_power"}, "power_to_weight_W_per_kg": {"total": power},
+             "feasible_at_full_resolution": True, "violation_at_full_resolution": 0.0,
+             "free_parameters": ["frequency_hz"], "bounds": {"frequency_hz": [20.0, 30.0]},
+             "optimum_kinematics": {"frequency_hz": 25.0 + power - 20.0}, "lift_to_weight": 1.0,
+             "thrust_to_weight": 0.0, "stop_reason": "max_iterations", "iterations": 1, "evaluations": 100,
+             "wall_time_s": 0.1}
+        if certificate is not None:
+            s["certificate"] = certificate
+        return s
+
+    certified = {"optimiser": "pso+slsqp", "certified": True, "kkt": {"stationarity": 2e-4},
+                 "evaluations": 160, "polish_evaluations": 60}
+    uncertified = {**certified, "certified": False, "kkt": {"stationarity": 3e-3}}
+    thesis = {"optimiser": "pso_thesis", "certified": False, "evaluations": 100, "polish_evaluations": 0}
+    runs = [(1, summary(20.0, certified)), (2, summary(20.1, uncertified)), (3, summary(20.2, thesis)),
+            (4, summary(20.3, None))]
+    case = SimpleNamespace(name="c", path="c.yaml", optimise=SimpleNamespace(agreement_tolerance=0.01))
+    ms = multistart_summary(case, [Outcome(SimpleNamespace(seed=s, out_dir=f"seed_{s}"), "finished", summary=m)
+                                   for s, m in runs])
+    assert ms["certified_seeds"] == [1]
+    r = {x["seed"]: x for x in ms["runs"]}
+    assert (r[1]["certified"], r[1]["kkt_stationarity"], r[1]["total_evaluations"], r[1]["polish_evaluations"]) == \
+        (True, 2e-4, 160, 60)
+    assert (r[2]["certified"], r[2]["kkt_stationarity"]) == (False, 3e-3)
+    assert (r[3]["optimiser"], r[3]["kkt_stationarity"], r[3]["polish_evaluations"]) == ("pso_thesis", None, 0)
+    assert (r[4]["optimiser"], r[4]["certified"], r[4]["total_evaluations"]) == (None, False, 100)
+    assert ms["spread"]["objective"]["spread"] == pytest.approx(0.3)
+    assert ms["spread"]["parameters"]["frequency_hz"]["spread"] == pytest.approx(0.3)
+    from taichi_flap.studies.multistart import condition_columns, format_multistart
+    assert condition_columns(ms)["seeds_certified"] == 1
+    assert "certified: seeds [1]" in format_multistart(ms)
+
+
 def test_bench_study_applies_settings_and_times_the_tasks(tmp_path, engine, capsys):
     """`bench --study CASE --set KEY=VALUE`: the settings reach the tasks, every task is timed."""
     from taichi_flap.tools.bench import main as bench_main
