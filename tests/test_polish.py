@@ -130,3 +130,27 @@ def test_the_evaluation_budget_stops_the_polish_at_its_best_point():
     assert r.evaluations <= 40 + 2 * 3 + 1
     assert r.feasible and r.fun <= analytic(np.array([[0.0, 0.0, 3.0, 2.0]]))[0][0]
     assert len(r.tried) < 3  # no budget left for every integer value
+
+
+def _rosenbrock(X):
+    """1 + Rosenbrock in 5 dimensions (curved valley, ill-conditioned), an inactive ball constraint."""
+    f = 1.0 + np.sum(100 * (X[:, 1:] - X[:, :-1] ** 2) ** 2 + (1 - X[:, :-1]) ** 2, axis=1)
+    return f, np.stack([10 - np.sum(X ** 2, axis=1)], axis=1)
+
+
+def test_the_final_polish_converges_well_past_the_kkt_tolerance():
+    """polish_phase's final polish (SLSQP ftol FINAL_FTOL = 1e-10) ends an order of magnitude below
+    the documented 1e-3, where ftol 1e-6 (the search-grid polishes') stops within a factor 2 of it;
+    never worse than its start."""
+    from taichi_flap.optimise.polish import FINAL_FTOL, polish_phase
+
+    assert KKT_TOLERANCE == 1e-3 and FINAL_FTOL == 1e-10
+    lo, hi = -2 * np.ones(5), 2 * np.ones(5)
+    x0 = np.array([-1.2, 1.0, -0.5, 0.3, 0.8])
+    loose = polish(_rosenbrock, x0, lo, hi, ftol=1e-6)
+    phase = polish_phase(_rosenbrock, [x0], lo, hi)
+    final = phase.final.certificate
+    assert loose.certificate.stationarity > 2e-4
+    assert final.certified and final.stationarity <= 1e-4 < loose.certificate.stationarity
+    assert phase.final.fun <= phase.starts[0].fun
+    assert phase.evaluations == phase.starts[0].evaluations + phase.full_evaluations
