@@ -319,8 +319,10 @@ def polish_function(case: Case, search: Search, engine, resolution, mode: Flight
 
 def run_polish(case: Case, search: Search, result: pso.Result, engine, stream=None):
     """The polish phase: the `polish_starts` best distinct personal bests of the swarm polished on the
-    search grid (integers enumerated), the best of them again on the case's grid (integers held).
-    Deterministic given the swarm's final state (so a resume re-runs it to the same numbers)."""
+    search grid (integers enumerated), the best of them continued there if its share ran out, then
+    polished on the case's grid (integers held) to SLSQP ftol 1e-10 with restarts while the
+    certificate fails (taichi_flap.optimise.polish.polish_phase). Deterministic given the swarm's
+    final state (so a resume re-runs it to the same numbers)."""
     from ..optimise.polish import distinct_starts, polish_phase
 
     settings = case.optimise
