@@ -58,7 +58,8 @@ def test_the_polished_optimum_is_feasible_and_not_worse_than_the_swarms(thesis_a
 @pytest.mark.xfail(strict=True, reason="measured: on the 8 x 48 / 12 x 80 grids the final polish stops at a "
                    "KKT residual of 0.013-0.016 (SLSQP: 'Positive directional derivative for linesearch' or its "
                    "iteration limit, with 40 or 100 iterations and budgets 50 or 100 x the swarm), while the "
-                   "hawk-moth case on 100 x 1000 certifies at 1e-4 (docs/OPTIMISATION.md); strict: this test "
+                   "hawk-moth case on 100 x 1000 certifies at 1e-4 (docs/OPTIMISATION.md; a 20 x 240 full grid "
+                   "reached 1.2-1.4e-3); strict: this test "
                    "fails as soon as the tiny case certifies, so that the mark is removed")
 def test_the_polished_optimum_is_certified_below_the_documented_tolerance(thesis_and_polished):
     """The final (full-grid) polish converges past the KKT tolerance: the residuals themselves are
