@@ -976,3 +976,30 @@ def test_a_wing_thicker_than_its_chord_is_refused(tmp_path, capsys, key, value, 
     (data["insect"] if key == "body_mass_mg" else data["insect"]["wing"])[key] = value
     refused(capsys, [write(tmp_path, data), "--out", tmp_path / "o"], fragment)
     assert not (tmp_path / "o").exists()
+
+
+def test_bench_study_set_without_a_value_is_refused_in_one_line(tmp_path, capsys):
+    """M7 (`bench --study e.yaml --set nonsense`, a ValueError traceback in the report): one line
+    naming the setting and the form it needs, before any work."""
+    refused(capsys, ["bench", "--study", tiny_opt(tmp_path), "--set", "nonsense"], "--set nonsense", "KEY=VALUE")
+
+
+def test_a_failing_in_process_task_prints_no_traceback(tmp_path, capsys):
+    """M7 (a failing sweep condition with executor: in_process printed a full traceback before its
+    error line): the in-process executor reports the failure in one line, as the processes executor
+    does. The task fails here because its folder holds a user's file (H1: never deleted)."""
+    from pathlib import Path
+
+    from taichi_flap.studies.executors import InProcessExecutor, StudyProgress
+    from taichi_flap.studies.multistart import plan
+
+    case = load_case(tiny_opt(tmp_path, iterations=1))
+    tasks = plan([("", case)], tmp_path / "study", resume=False, figures=False)
+    task_dir = Path(tasks[0].out_dir)
+    task_dir.mkdir(parents=True, exist_ok=True)
+    (task_dir / "notes.txt").write_text("a user's file")
+    progress = StudyProgress(len(tasks), 1, lambda o: "", lambda c: "", stream=sys.stderr)
+    outcomes = InProcessExecutor(engine=None).run(tasks, progress)
+    err = capsys.readouterr().err
+    assert outcomes[0].status == "failed" and "Traceback" not in err, err
+    assert "FAILED" in err and (task_dir / "notes.txt").read_text() == "a user's file"

@@ -31,10 +31,12 @@ COMPARED = ("optimum_kinematics", "lift_to_weight", "thrust_to_weight", "power_t
 def case_with(path, settings, out_dir):
     """The case file with `key.sub=value` settings applied (values read as YAML), written to
     out_dir/case.yaml and loaded from there."""
-    from ..case import load_case
+    from ..case import CaseError, load_case
 
     data = yaml.safe_load(Path(path).read_text())
     for item in settings:
+        if "=" not in item or not item.split("=", 1)[0].strip():
+            raise CaseError(path, f"--set {item}", "give KEY=VALUE, e.g. --set optimise.restarts=3")
         dotted, value = item.split("=", 1)
         *parents, last = dotted.split(".")
         node = data

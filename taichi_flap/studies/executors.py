@@ -211,9 +211,8 @@ class InProcessExecutor:
             progress.update(running=1)
             try:
                 outcome = outcome_of(task, run_task(task, self.engine))
-            except Exception as err:  # reported with its condition; the others go on
-                traceback.print_exc(file=sys.stderr)
-                outcome = outcome_of(task, error=err)
+            except Exception as err:  # reported with its condition in one line (as the processes executor
+                outcome = outcome_of(task, error=err)  # does); the traceback is in the task's log file
             outcomes.append(outcome)
             progress.done(outcome)
             if outcome.status == "interrupted":
