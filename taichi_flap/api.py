@@ -31,7 +31,7 @@ _ENGINE = {}
 def load_case(case) -> Case:
     """A Case from a path, a bundled case's name (cases/<name>.yaml) or a Case (returned as is)."""
     if isinstance(case, Case):
-        return case
+        return _rechecked(case)
     if not isinstance(case, (str, os.PathLike)) or not str(case):
         raise TypeError(f"load_case: give a case file's path, a bundled case's name or a Case, got "
                         f"{type(case).__name__} {str(case)[:80]!r}")
@@ -41,6 +41,24 @@ def load_case(case) -> Case:
 
         path = case_path(str(case) + ".yaml")
     return _load_case_file(path)
+
+
+def _rechecked(case: Case) -> Case:
+    """A Case built or changed in Python (e.g. `dataclasses.replace(case.optimise, particles=1)`)
+    passes the case loader's checks again, with its messages: each scalar `optimise` setting by the
+    schema's rule, then the rules across keys (swarm size, names, grids)."""
+    from .case import rules
+    from .case.read import checked
+    from .case.schema import OPTIMISE_KEYS, SCALAR_KINDS
+
+    if case.optimise is not None:
+        for key in OPTIMISE_KEYS.values():
+            value = getattr(case.optimise, key.field, None)
+            if key.kind in SCALAR_KINDS and key.check is not None and value is not None:
+                shown = value / key.si_factor if key.si_factor != 1.0 else value
+                checked(case.path, f"optimise.{key.name}", shown, key.kind, key.check)
+    rules.check_case(case)
+    return case
 
 
 def engine(arch="cpu", precision="f64", threads=None):

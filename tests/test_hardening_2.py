@@ -14,6 +14,7 @@ from taichi_flap.runs import folder as run_folder
 from taichi_flap.case import load_case
 from taichi_flap.cli import main
 from taichi_flap.runs.folder import RunFolderError
+from conftest import CASES
 from test_hardening import case_data, refused, tiny_eval, tiny_opt, write
 
 SWEEP = "dragonfly_level_sweep.yaml"
@@ -1003,3 +1004,19 @@ def test_a_failing_in_process_task_prints_no_traceback(tmp_path, capsys):
     err = capsys.readouterr().err
     assert outcomes[0].status == "failed" and "Traceback" not in err, err
     assert "FAILED" in err and (task_dir / "notes.txt").read_text() == "a user's file"
+
+
+@pytest.mark.parametrize("change, key", [({"particles": 1}, "optimise.particles"), ({"particles": 0}, "optimise.particles"),
+                                         ({"seed": -5}, "optimise.seed")])
+def test_api_rechecks_settings_changed_in_python(change, key):
+    """M6 (`replace(opt.optimise, particles=1)` ran; `seed=-5` failed inside NumPy): a Case changed in
+    Python passes the loader's checks again when it reaches the API, with the loader's message."""
+    from dataclasses import replace
+
+    from taichi_flap import api
+    from taichi_flap.case import CaseError
+
+    case = api.load_case(CASES / "hawkmoth_hover_opt.yaml")
+    assert api.load_case(case) is case  # an unchanged case passes as it is
+    with pytest.raises(CaseError, match=key.replace(".", r"\.")):
+        api.load_case(replace(case, optimise=replace(case.optimise, **change)))
