@@ -200,7 +200,8 @@ def test_without_dask_installed_the_case_names_the_extra(tmp_path, monkeypatch, 
     monkeypatch.delitem(sys.modules, "taichi_flap.studies.dask_executor")
     assert main([case.path, "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.count("\n") == 0 and 'pip install "taichi_flap[dask]"' in err and "optimise.executor" in err
+    errors = [line for line in err.splitlines() if not line.startswith("notice: ")]  # the library insect's notices
+    assert len(errors) == 1 and 'pip install "taichi_flap[dask]"' in errors[0] and "optimise.executor" in errors[0], err
 
 
 def test_seed_keys(tmp_path):
@@ -222,7 +223,7 @@ def test_seed_keys(tmp_path):
 def test_scheduler_address_from_the_case_or_the_environment(tmp_path, monkeypatch):
     monkeypatch.setenv(SCHEDULER_ENV, "tcp://10.0.0.1:8786")
     assert scheduler_address(study_case(tmp_path)) == "tcp://10.0.0.1:8786"
-    assert scheduler_address(study_case(tmp_path, scheduler="tcp://node7:8786")) == "tcp://node7:8786"
+    assert scheduler_address(study_case(tmp_path, executor="dask", scheduler="tcp://node7:8786")) == "tcp://node7:8786"
     monkeypatch.delenv(SCHEDULER_ENV)
     assert scheduler_address(study_case(tmp_path)) is None
 
