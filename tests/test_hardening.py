@@ -30,7 +30,12 @@ TINY = {"span_elements": 6, "time_steps": 40}
 
 
 def case_data(case_file=EVAL, **top):
+    """A bundled case's mapping with its library insect spelled out as a full section (the tests
+    change its keys), and `top` keys replaced."""
+    from taichi_flap.case import insects
+
     data = yaml.safe_load((CASES / case_file).read_text())
+    data["insect"] = insects.resolve(data["insect"])[0]
     data.update(top)
     return data
 
