@@ -318,7 +318,8 @@ def test_ctrl_c_in_process_stops_the_study_and_resume_finishes_it(tmp_path, engi
     kept, and --resume ends with the uninterrupted result."""
     from taichi_flap import cli
 
-    case = study_case(tmp_path, iterations=4, seeds=[1, 2])
+    # the polish off: the call count below is the swarm's (a Ctrl-C inside a polish: tests/test_certificate.py)
+    case = study_case(tmp_path, iterations=4, seeds=[1, 2], polish=False)
     ref = run_multistart(case, tmp_path / "ref", executor=InProcessExecutor(engine), figures=False)
     calls, real = {"n": 0}, engine.evaluate
 
@@ -329,7 +330,7 @@ def test_ctrl_c_in_process_stops_the_study_and_resume_finishes_it(tmp_path, engi
         return real(*args, **kwargs)
 
     monkeypatch.setattr(cli, "_engine_for", lambda settings: engine)
-    monkeypatch.setattr("taichi_flap.engine.Engine", lambda **kwargs: engine)
+    monkeypatch.setattr("taichi_flap.engine.taichi_engine.Engine", lambda **kwargs: engine)
     monkeypatch.setattr(engine, "evaluate", interrupting)
     out = tmp_path / "run"
     assert main([case.path, "--out", str(out), "--no-figures"]) == 130

@@ -336,7 +336,8 @@ def test_a_stroke_that_sweeps_no_disc_is_undefined_not_1e30(tmp_path, engine):
     assert s["induced_flow"] == "momentum" and s["lift_to_weight"] is None and s["power_to_weight_W_per_kg"]["total"] is None
     assert "sweeps no disc" in s["undefined"]["lift_to_weight"]
     assert s["induced_power"]["induced_velocity_m_s_by_pair"] == [None]
-    assert abs(s["without_induced_flow"]["lift_to_weight"]) < 0.01
+    assert abs(s["without_induced_flow"]["lift_to_weight"]) < 0.05  # a pitching plate with no stroke: 0.02 with
+    # the derived rotational term of issue 20 (the report's -0.00175 was the printed one); finite and small
     assert any("sweeps no disc" in w["message"] for w in s["warnings"]) and "Mach" not in json.dumps(s["warnings"])
 
 
@@ -811,7 +812,10 @@ def test_sigterm_stops_the_processes_executor(tmp_path):
     code = parent.wait(timeout=120)
     assert code == 143 and time.time() - t0 < 60, parent.stderr.read().decode()[-2000:]
     assert not any(_alive(w) for w in workers)
-    assert not list(out.glob("V_*/summary.json"))  # nothing ran to its end after the signal
+    # nothing ran to its end after the signal: a task stopped by it writes its summary with
+    # stop_reason "interrupted" (to be resumed), one that finished would not say so
+    finished = [p for p in out.glob("V_*/summary.json") if json.loads(p.read_text()).get("stop_reason") != "interrupted"]
+    assert not finished, finished
 
 
 # ---------------------------------------------------------------------------------------------
@@ -901,7 +905,7 @@ def test_every_api_keyword_mutated_is_refused_in_one_line_or_accepted(tmp_path):
     for a key or pair that does not exist, or a value the case loader would accept."""
     from taichi_flap import api
     from taichi_flap.case import CaseError
-    from taichi_flap.model.insect.parameters import BY_KEY, FIELD_ALIASES
+    from taichi_flap.model.parameters import BY_KEY, FIELD_ALIASES
 
     case = api.load_case(tiny_eval(tmp_path))
     accepted = refused_n = 0

@@ -47,7 +47,7 @@ def test_notebook_structure():
     assert sum(c["cell_type"] == "markdown" for c in nb["cells"]) >= 8
     assert all(not c.get("outputs") for c in code)  # stored without outputs
     source = "".join("".join(c["source"]) for c in code)
-    assert "taichi_flap.engine" not in source and "from taichi_flap import explore" in source  # one API
+    assert "taichi_flap.engine" not in source and "from taichi_flap.tools import notebook as explore" in source  # one API
 
 
 def test_notebook_on_an_evaluation_run(tmp_path, monkeypatch):

@@ -128,7 +128,8 @@ def test_sweep_runs_each_condition_and_resumes(tmp_path, executor, capsys):
 def test_sweep_reuses_a_finished_condition_only_when_resumed_and_unchanged(tmp_path, capsys):
     """A finished condition is taken as it is only with --resume and only if its folder was written
     by the same condition (fingerprint). Adding a value to the sweep keeps the finished ones; any
-    other change, or a run with --replace, computes them again."""
+    other change of the case is refused by --resume (the folder's record holds other settings, issue
+    22 H2), and --replace computes them again."""
     path = tiny(tmp_path, "dragonfly_level_sweep.yaml", iterations=2, particles=8,
                 sweep={"speed_m_s": [0.5, 1.5]})
     out = tmp_path / "sweep"
@@ -149,10 +150,11 @@ def test_sweep_reuses_a_finished_condition_only_when_resumed_and_unchanged(tmp_p
     assert main([str(path), "--resume", str(out)]) == 0
     assert stamp("V_1.5") == second and (out / "V_1" / "summary.json").is_file()
 
-    data["optimise"]["particles"] = 10  # another setting: the finished conditions are stale
-    path.write_text(yaml.safe_dump(data))
+    data["optimise"]["particles"] = 10  # another setting: the sweep's record no longer matches (issue 22 H2):
+    path.write_text(yaml.safe_dump(data))  # --resume is refused in one line, nothing is touched ...
     capsys.readouterr()
-    assert main([str(path), "--resume", str(out)]) == 0
-    assert "holds another case or settings" in capsys.readouterr().err
+    assert main([str(path), "--resume", str(out)]) == 2
+    assert "another case or settings" in capsys.readouterr().err and stamp("V_1.5") == second
+    assert main([str(path), "--out", str(out), "--replace"]) == 0  # ... and --replace computes them again
     assert stamp("V_1.5") != second
     assert json.loads((out / "V_1.5" / "summary.json").read_text())["evaluations"] % 10 == 0
