@@ -104,7 +104,9 @@ def test_a_killed_worker_gives_the_same_result(tmp_path, engine, cluster):
     """The task of seed 2 loses its worker (SIGKILL) after its first checkpoint: the scheduler runs it
     again, it continues from the checkpoint and ends with the uninterrupted run's optimum."""
     address, client = cluster[0].scheduler_address, cluster[1]
-    case = study_case(tmp_path, iterations=60, particles=16, search=(20, 200), seeds=[1, 2])
+    # the swarm's resume through Dask (the polish off: see the session note of issue 19; a resume inside
+    # the polish is tests/test_certificate.py's)
+    case = study_case(tmp_path, iterations=60, particles=16, search=(20, 200), seeds=[1, 2], polish=False)
     killed = []
     watcher = threading.Thread(target=_kill_worker_of, args=(client, tmp_path / "dask" / "seed_2", "seed_2", killed))
     watcher.start()
@@ -114,7 +116,8 @@ def test_a_killed_worker_gives_the_same_result(tmp_path, engine, cluster):
     assert not ms["failed"]
     log = (tmp_path / "dask" / "seed_2" / "progress.log").read_text()
     assert "resuming from the checkpoint of iteration" in log
-    reference = study_case(tmp_path, iterations=60, particles=16, search=(20, 200), seeds=[2], file="ref.yaml")
+    reference = study_case(tmp_path, iterations=60, particles=16, search=(20, 200), seeds=[2], file="ref.yaml",
+                           polish=False)
     run_multistart(reference, tmp_path / "ref", executor=InProcessExecutor(engine), figures=False)
     assert results(tmp_path / "dask" / "seed_2") == results(tmp_path / "ref" / "seed_2")
 
@@ -126,7 +129,7 @@ def test_interrupted_client_resumes_keeping_finished_tasks(tmp_path, engine, clu
 
     address = cluster[0].scheduler_address
     # tasks of a second or more: one started after the interrupt sees the stop (asked every 0.25 s) before it ends
-    case = study_case(tmp_path, iterations=60, particles=16, search=(12, 120), seeds=[1, 2, 3])
+    case = study_case(tmp_path, iterations=60, particles=16, search=(12, 120), seeds=[1, 2, 3], polish=False)
     real_done = executors.StudyProgress.done
 
     def interrupting(self, outcome):
