@@ -35,6 +35,9 @@ model:
   wing_inertia: eq_3_15        # Table 3-6 (docs/MODEL.md); the physical defaults give more power
   rotational_force: thesis_printed  # Eq. 3-17 as printed (+C_r eta_dot c^2 / 2), as the thesis's tables; the
                                    # default is the thin-airfoil term (docs/MODEL.md section 8)
+  power_quadrature: trapezoid  # the cycle mean of |P| (Eq. 3-25) by the trapezoid on the samples, the plain
+                               # reading the tables were reproduced with; the default integrates P's
+                               # interpolant across its zero crossings (docs/MODEL.md section 11)
 resolution:
   span_elements: 100
   time_steps: 1000

@@ -30,6 +30,9 @@ model:                         # the thesis's own readings of Eqs. 3-15 and 3-23
   wing_inertia: eq_3_15        # printed inertia term (rotating-frame part only)
   rotational_force: thesis_printed  # Eq. 3-17 as printed (+C_r eta_dot c^2 / 2), as the thesis's tables; the
                                    # default is the thin-airfoil term (docs/MODEL.md section 8)
+  power_quadrature: trapezoid  # the cycle mean of |P| (Eq. 3-25) by the trapezoid on the samples, the plain
+                               # reading the tables were reproduced with; the default integrates P's
+                               # interpolant across its zero crossings (docs/MODEL.md section 11)
 resolution:
   span_elements: 100
   time_steps: 1000

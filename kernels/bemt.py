@@ -31,7 +31,7 @@ from ..model.options import (ANGLE_OF_ATTACK_PRINTED, COEFFICIENT_TABLE_MAX_ROWS
     ROBOFLY_DEINDUCED_SMOOTHING_SQ,
     DERIVATIVES_FINITE_DIFFERENCE, DICKINSON_1999_DRAG, DICKINSON_1999_LIFT, FLIGHT_DIRECTION_PLUS_Y,
     FRAME_ORDER_PRINTED, INDUCED_FLOW_MOMENTUM, INDUCED_FLOW_THESIS, NEGATIVE_POWER_POSITIVE_PART, ON,
-    POWER_PAIRING_RIGID_BODY, SINUSOIDAL_DRAG, SINUSOIDAL_LIFT, WING_INERTIA_EQ_3_15)
+    POWER_PAIRING_RIGID_BODY, POWER_QUADRATURE_TRAPEZOID, SINUSOIDAL_DRAG, SINUSOIDAL_LIFT, WING_INERTIA_EQ_3_15)
 from ..model.parameters import (I_FLAPPING_AMPLITUDE, I_FLAPPING_MULTIPLIER_N, I_FLAPPING_OFFSET,
     I_FLAPPING_PHASE, I_FREQUENCY, I_PITCHING_AMPLITUDE, I_PITCHING_OFFSET, I_PITCHING_PHASE,
     I_PITCHING_SHAPE_C_ETA, I_STROKE_PLANE, I_WEAVING_AMPLITUDE, I_WEAVING_OFFSET, I_WEAVING_PHASE,
@@ -1281,10 +1281,37 @@ def evaluate_swarm(params: ti.types.ndarray(), r: ti.types.ndarray(), chord: ti.
             steps[p, i, S_ITER + j] = counts[COUNTERS[j]]
 
 
+@ti.func
+def treated_power(x, negative_power):
+    """|P| or max(P, 0) by the negative_power option's code (docs/MODEL.md section 10)."""
+    t = ti.abs(x)
+    if negative_power == ti.static(NEGATIVE_POWER_POSITIVE_PART):
+        t = ti.max(x, 0.0)
+    return t
+
+
+@ti.func
+def treated_interval_mean(a, b, negative_power):
+    """Mean over one time interval of the treated power of P's linear interpolant from a to b
+    (power_quadrature interpolant, docs/MODEL.md section 11): the trapezoid where a and b share a
+    sign; across a zero crossing (a b < 0) exactly (|P|: (a^2 + b^2) / (2 (|a| + |b|)); max(P, 0):
+    max(a, b)^2 / (2 (|a| + |b|))), continuous with a continuous slope in a and b."""
+    m = 0.5 * (treated_power(a, negative_power) + treated_power(b, negative_power))
+    if a * b < 0.0:
+        s = ti.abs(a) + ti.abs(b)
+        top = a * a + b * b
+        if negative_power == ti.static(NEGATIVE_POWER_POSITIVE_PART):
+            top = ti.max(a, b) * ti.max(a, b)
+        m = 0.5 * top / s
+    return m
+
+
 @ti.kernel
-def reduce_cycle(steps: ti.types.ndarray(), negative_power: ti.i32, out: ti.types.ndarray()):
+def reduce_cycle(steps: ti.types.ndarray(), negative_power: ti.i32, power_quadrature: ti.i32,
+                 out: ti.types.ndarray()):
     """Trapezoidal cycle means (docs/MODEL.md section 11), in a fixed order per particle;
-    negative_power is the option's code (|P| or its positive part)."""
+    negative_power is the option's code (|P| or its positive part), power_quadrature the code of
+    the treated powers' mean (the interpolant's exact mean per interval, or the trapezoid)."""
     n_particles = steps.shape[0]
     n_time = steps.shape[1]
     for p in range(n_particles):
@@ -1296,11 +1323,12 @@ def reduce_cycle(steps: ti.types.ndarray(), negative_power: ti.i32, out: ti.type
             for ch in ti.static(range(N_PAIR_CHANNELS)):
                 x = steps[p, i, ch]
                 if ti.static(ch % PAIR_STRIDE == P_PAERO or ch % PAIR_STRIDE == P_PINER):
-                    if negative_power == ti.static(NEGATIVE_POWER_POSITIVE_PART):
-                        x = ti.max(x, 0.0)
-                    else:
-                        x = ti.abs(x)
-                acc[ch] += w * x
+                    if power_quadrature == ti.static(POWER_QUADRATURE_TRAPEZOID):
+                        acc[ch] += w * treated_power(x, negative_power)
+                    elif i > 0:  # interval i-1 -> i, weight 1 (the n_time - 1 intervals' mean)
+                        acc[ch] += treated_interval_mean(steps[p, i - 1, ch], x, negative_power)
+                else:
+                    acc[ch] += w * x
             n_iter += steps[p, i, S_ITER]
             n_nc += steps[p, i, S_NOTCONV]
             n_lim += steps[p, i, S_LIMITED]

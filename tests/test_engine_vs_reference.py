@@ -71,8 +71,10 @@ MOMENTUM_VARIANTS = {  # non-default settings of the momentum solve (docs/MODEL.
 COMBINATIONS = {
     # the readings of every thesis-table case (cases/hawkmoth_table_4_1_V*.yaml, hawkmoth_hover_sun_du.yaml)
     "thesis_tables": {"induced_flow": "thesis", "power_pairing": "thesis", "wing_inertia": "eq_3_15",
-                      "rotational_force": "thesis_printed"},
+                      "rotational_force": "thesis_printed", "power_quadrature": "trapezoid"},
     "analytic_thesis_printed": {"derivatives": "analytic", "power_pairing": "thesis", "frame_order": "printed"},
+    # the positive part by the trapezoid (each alone is a variant of the defaults' |P| by the interpolant)
+    "positive_part_trapezoid": {"negative_power": "positive_part", "power_quadrature": "trapezoid"},
 }
 # option values that come with their data: the coefficient table is the Dickinson et al. 1999 fit
 # sampled every 10 degrees (as a user would type a table of measured coefficients)

@@ -12,6 +12,7 @@ import pytest
 
 from conftest import CASES, tiny_case
 from taichi_flap.figures import style as plot_style, run_figures as plots, studies as study_plots
+from taichi_flap.model.cycle_means import treated_cycle_mean
 from taichi_flap.runs.files import read_csv, read_json
 
 def _data_points(fig):
@@ -182,8 +183,15 @@ def test_history_columns_agree_with_the_summary(runs):
         s = read_json(runs[run] / "summary.json")
         h = read_csv(runs[run] / "time_history.csv")
         mean = lambda x: (np.sum(x) - 0.5 * (x[0] + x[-1])) / (len(x) - 1)  # Eq. docs/MODEL.md 11
-        # the counted total power's cycle mean is the summary's P/W (round-off of the CSV's repr)
-        assert mean(h["power_total_W_per_kg"]) == pytest.approx(s["power_to_weight_W_per_kg"]["total"], rel=1e-9)
+        rule = s["settings"]["model"]["negative_power"], s["settings"]["model"]["power_quadrature"]
+        pairs = [p + "." for p in s["by_pair"]] if "by_pair" in s else [""]
+        # the summary's P/W is the mean of each signed power's treatment (power_quadrature, MODEL.md 11),
+        # from the CSV's signed columns (round-off of the CSV's repr)
+        total = sum(treated_cycle_mean(h[p + f"power_{part}_W_per_kg"][None], *rule)[0]
+                    for p in pairs for part in ("aero", "inertial"))
+        assert total == pytest.approx(s["power_to_weight_W_per_kg"]["total"], rel=1e-9)
+        if rule[1] == "trapezoid":  # then it is the counted total's trapezoid, too
+            assert mean(h["power_total_W_per_kg"]) == pytest.approx(s["power_to_weight_W_per_kg"]["total"], rel=1e-9)
         weight = s["settings"]["insect"]["body_mass_kg"] * 9.81
         assert np.allclose(h["lift_N"], h["lift_to_weight"] * weight, rtol=1e-12)
         # chord sticks: length c/R at the station, perpendicular to the span axis

@@ -136,3 +136,60 @@ def test_elastic_storage_limits_agree_when_power_never_negative(engine):
         for key in ("power_total_zero_storage_per_kg", "power_total_per_kg"):
             np.testing.assert_allclose(res[key], res["power_total_perfect_storage_per_kg"], rtol=1e-12)
         assert res["power_total_perfect_storage_per_kg"][0] > 0.0
+
+
+def _second_difference_spike(values):
+    """max |Δ²| / median |Δ²| of equally spaced values: near 1 for a smooth function on a short
+    sweep; of order 1/h where the slope jumps (a kink's Δ² is the jump × h, a curve's f'' h²)."""
+    d2 = np.abs(np.diff(values, 2))
+    return float(d2.max() / np.median(d2))
+
+
+@pytest.mark.parametrize("negative_power", ["abs", "positive_part"])
+def test_treated_power_mean_has_a_continuous_slope(engine, negative_power):
+    """power_quadrature (docs/MODEL.md section 11): shifting the flapping phase by one time step of
+    a coarse grid (10 x 80, hover, Table 4-1's V = 0 kinematics) carries every zero crossing of the
+    summed power past a sample. The trapezoid on |P| (or max(P, 0)) then has a slope jump, the
+    interpolant's exact mean does not: over 41 phases the largest |Δ²| of the zero-storage total
+    is within 3x its median with the interpolant (measured 1.1), and above 10x with the trapezoid
+    (measured 93 at 101 phases; a kink's spike grows as 1/h)."""
+    from taichi_flap.model.parameters import I_FLAPPING_PHASE
+    grid = model.Resolution(10, 80)
+    params = np.repeat(table_4_1(0)[None], 41, axis=0)
+    params[:, I_FLAPPING_PHASE] += np.radians(360.0 / (grid.time_steps - 1)) * np.linspace(0.0, 1.0, 41)
+    spike = {}
+    for quadrature in ("interpolant", "trapezoid"):
+        opts = model.ModelOptions(negative_power=negative_power, power_quadrature=quadrature)
+        res = engine.evaluate(params, HAWKMOTH, model.FlightCondition(0.0), opts, grid)
+        spike[quadrature] = _second_difference_spike(res["power_total_zero_storage_per_kg"])
+    assert spike["interpolant"] < 3.0, spike
+    assert spike["trapezoid"] > 10.0, spike
+
+
+def test_treated_power_mean_of_the_interpolant():
+    """cycle_means.treated_cycle_mean: (1) where no sample changes sign the interpolant's mean is the
+    trapezoid's (round-off); (2) across a crossing it is the exact mean of the treated straight line:
+    samples (1, -1) on one interval give |P| 1/2, max(P, 0) 1/4, where the trapezoid gives 1 and
+    1/2; (3) its slope in one sample is continuous through zero (one-sided differences agree to
+    O(h): 1e-6 at h = 1e-6), the trapezoid's jumps by the treatment's (2 for |P|, 1 for max(P, 0))
+    times the sample's weight 1 / (n - 1)."""
+    from taichi_flap.model.cycle_means import cycle_mean, treated_cycle_mean
+    rng = np.random.default_rng(3)
+    positive = rng.uniform(0.5, 2.0, (3, 17))
+    for rule in ("abs", "positive_part"):
+        np.testing.assert_allclose(treated_cycle_mean(positive, rule, "interpolant"), cycle_mean(positive),
+                                   rtol=1e-14)
+    line = np.array([[1.0, -1.0]])
+    assert treated_cycle_mean(line, "abs", "interpolant")[0] == pytest.approx(0.5, rel=1e-15)
+    assert treated_cycle_mean(line, "positive_part", "interpolant")[0] == pytest.approx(0.25, rel=1e-15)
+    assert treated_cycle_mean(line, "abs", "trapezoid")[0] == pytest.approx(1.0, rel=1e-15)
+    assert treated_cycle_mean(line, "positive_part", "trapezoid")[0] == pytest.approx(0.5, rel=1e-15)
+    h, k = 1e-6, 8
+    row = np.sin(np.linspace(0.0, 2.0 * np.pi, 17) + 0.3)[None] + 0.2
+    for rule in ("abs", "positive_part"):
+        for quadrature, jump in (("interpolant", 0.0), ("trapezoid", (2.0 if rule == "abs" else 1.0) / 16)):
+            rows = np.repeat(row, 3, axis=0)
+            rows[:, k] = (-h, 0.0, h)
+            f = treated_cycle_mean(rows, rule, quadrature)
+            left, right = (f[1] - f[0]) / h, (f[2] - f[1]) / h
+            assert abs(right - left) == pytest.approx(jump, abs=1e-5), (rule, quadrature, left, right)

@@ -72,11 +72,13 @@ def test_dragonfly_regression(engine, induced_flow):
 PINNED = {  # L/W, T/W, P/W, hindwing L/W; re-pinned for the derived rotational term (issue 20, rotational_force:
     # thin_airfoil; with the printed Eq. 3-17: thesis 0.6106282957, 0.1450130257, 34.79730071, 0.2882656384,
     # momentum 1.098491087, 0.331271247, 42.32101909, 0.5647307573)
-    "thesis": (0.7580137433, -0.04597478483, 30.6050959, 0.4088561415),
+    # P/W re-pinned for power_quadrature interpolant (issue 19's ninth round; with the trapezoid: thesis
+    # 30.6050959, momentum 44.12957545)
+    "thesis": (0.7580137433, -0.04597478483, 30.60039224, 0.4088561415),
     # the package defaults (docs/MODEL.md 6b, 8b); with the thesis forms (before robofly_deinduced became the
     # default): 1.136535633, 0.1286756291, 37.2306225, 0.5805416175; with Eq. M-9 unsmoothed (s = 0, before
     # issue 19's eighth round): 1.214933032, -0.1289853268, 44.18160009, 0.574394318
-    "momentum": (1.197947476, -0.13563038, 44.12957545, 0.5701931413),
+    "momentum": (1.197947476, -0.13563038, 44.12403412, 0.5701931413),
 }
 
 

@@ -107,7 +107,8 @@ def test_hover_asks_trim_and_accelerating_counts_net_thrust():
 def test_hover_optimum_of_a_tiny_case_is_trimmed(tmp_path, engine):
     """A tiny hover search (24 particles in one ring, 15 iterations, 8 x 48 search grid) ends with
     |T/W| within the trim tolerance on the full grid; the same search with the band opened to 0.99
-    ends far outside it (T/W 0.40 when written), so the trim constraint is what holds the optimum
+    ends far outside it, at more than 3x the band (T/W 0.40 when written, 0.091 since power_quadrature
+    interpolant: a 15-iteration search on 48 time steps), so the trim constraint is what holds the optimum
     there. One ring (islands: 1): 8 islands of 3 particles (the default) ended at T/W 0.049, outside
     the band but not far, which says nothing of the band's hold."""
     thrust = {}
@@ -123,7 +124,7 @@ def test_hover_optimum_of_a_tiny_case_is_trimmed(tmp_path, engine):
         thrust[tolerance] = s["thrust_to_weight"]
         assert s["constraints"]["thrust_to_weight_tolerance"] == tolerance
     assert abs(thrust[THRUST_TO_WEIGHT_TOLERANCE]) <= THRUST_TO_WEIGHT_TOLERANCE
-    assert abs(thrust[0.99]) > 5 * THRUST_TO_WEIGHT_TOLERANCE
+    assert abs(thrust[0.99]) > 3 * THRUST_TO_WEIGHT_TOLERANCE
 
 
 def test_evaluation_reports_body_drag_and_net_horizontal_force(engine):

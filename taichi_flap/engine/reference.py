@@ -39,7 +39,7 @@ import numpy as np
 from . import reference_momentum as momentum
 from ..model.insect import (SECTION_LIFT_SLOPE, GRAVITY, WINGS_PER_PAIR, FlightCondition, Insect,
     ModelOptions, Resolution, Wing, mass_per_span)
-from ..model.cycle_means import cycle_mean, induced_power_factor
+from ..model.cycle_means import cycle_mean, induced_power_factor, treated_cycle_mean
 from ..model.options import (DEGENERATE_EPSILON, DICKINSON_1999_DRAG, DICKINSON_1999_LIFT,
     ROBOFLY_DEINDUCED_DRAG, ROBOFLY_DEINDUCED_LIFT, ROBOFLY_DEINDUCED_SMOOTHING_SQ, SINUSOIDAL_DRAG, SINUSOIDAL_LIFT, history_element)
 from ..model.kinematic_forms import fourier_series
@@ -829,9 +829,6 @@ class PairSums:
     thrust_to_weight_t: np.ndarray  # along the flight direction (Eq. 3-49)
     power_aero: np.ndarray  # signed power needed from the insect, W (Eq. 3-23)
     power_inertial: np.ndarray  # (Eq. 3-24)
-    power_aero_treated: np.ndarray  # |·| or positive part (negative_power)
-    power_inertial_treated: np.ndarray
-    power_total_treated: np.ndarray  # P_aero + P_iner per step, then |·| or positive part (zero elastic storage)
 
 
 def span_sums_and_power(kin: PairKinematics, flow: FlowState, loads: ElementLoads, geometry: dict, *, m_insect: float,
@@ -839,7 +836,7 @@ def span_sums_and_power(kin: PairKinematics, flow: FlowState, loads: ElementLoad
     """Stage 5 (§9, §10): element forces summed over the span (× dr) and rotated blade -> wing
     (R_ηᵀ) -> stroke plane (Tᵀ) -> earth (R_βᵀ); moments about the root (Eq. 3-21, NOTES 8);
     L/W and T/W per step (Eqs. 3-20, 3-48, 3-49); the power (Eqs. 3-23, 3-24, power_pairing,
-    NOTES 5) and its treatment of negative values (negative_power).
+    NOTES 5), signed (its treatment of negative values, negative_power, is in reduce_cycle).
 
     The rotations do not depend on the element, so Σ_k B F_k = B Σ_k F_k and
     Σ_k r_k e_s × (B F_k) = e_s × (B Σ_k r_k F_k)."""
@@ -877,34 +874,26 @@ def span_sums_and_power(kin: PairKinematics, flow: FlowState, loads: ElementLoad
         raise ValueError(f"unknown power_pairing {options.power_pairing!r}")
     return PairSums(force_aero=F_aero, moment_aero=M_aero, force_inertia=F_inertia, moment_inertia=M_inertia,
                     torque=torque_sum, blade_to_stroke=blade_to_stroke, lift_to_weight_t=lift_to_weight_t,
-                    thrust_to_weight_t=thrust_to_weight_t, power_aero=power_aero, power_inertial=power_inertial,
-                    power_aero_treated=negative_power_treated(power_aero, options.negative_power),
-                    power_inertial_treated=negative_power_treated(power_inertial, options.negative_power),
-                    power_total_treated=negative_power_treated(power_aero + power_inertial, options.negative_power))
+                    thrust_to_weight_t=thrust_to_weight_t, power_aero=power_aero, power_inertial=power_inertial)
 
 
-def negative_power_treated(power, negative_power: str):
-    """Negative power without elastic storage (negative_power, §10): |P| (negative work costs as
-    much as positive, as printed) or max(P, 0) (negative work is lost at no cost)."""
-    if negative_power == "abs":
-        return np.abs(power)
-    if negative_power == "positive_part":
-        return np.maximum(power, 0.0)
-    raise ValueError(f"unknown negative_power {negative_power!r}")
-
-
-def reduce_cycle(kin: PairKinematics, sums: PairSums, geometry: dict, *, m_insect: float, rho: float) -> dict:
+def reduce_cycle(kin: PairKinematics, sums: PairSums, geometry: dict, *, m_insect: float, rho: float,
+                 options: ModelOptions) -> dict:
     """Stage 6 (§11): this pair's cycle means over its own cycle, each (P,): L/W, T/W, the treated
-    powers per body mass, and the numerators / denominator of the mean C_L, C_D (§11, §12)."""
+    powers per body mass (negative_power, averaged by power_quadrature), and the numerators /
+    denominator of the mean C_L, C_D (§11, §12)."""
+    def treated_mean(power):
+        return treated_cycle_mean(power, options.negative_power, options.power_quadrature)
+
     U_ref = cycle_mean(geometry["r2"] * np.linalg.norm(kin.span_earth_rate, axis=-1))  # mean |v_flap| at r2
     return dict(
         lift_to_weight=cycle_mean(sums.lift_to_weight_t),
         thrust_to_weight=cycle_mean(sums.thrust_to_weight_t),
-        power_aero_per_kg=cycle_mean(sums.power_aero_treated) / m_insect,
-        power_inertial_per_kg=cycle_mean(sums.power_inertial_treated) / m_insect,
+        power_aero_per_kg=treated_mean(sums.power_aero) / m_insect,
+        power_inertial_per_kg=treated_mean(sums.power_inertial) / m_insect,
         # the two elastic-storage limits of the total (§10): none (the summed power treated per
         # step) and perfect (negative work recovered: the cycle mean of the signed sum)
-        power_total_zero_storage_per_kg=cycle_mean(sums.power_total_treated) / m_insect,
+        power_total_zero_storage_per_kg=treated_mean(sums.power_aero + sums.power_inertial) / m_insect,
         power_total_perfect_storage_per_kg=cycle_mean(sums.power_aero + sums.power_inertial) / m_insect,
         lift_force_mean=N_WING * cycle_mean(sums.force_aero[..., 2]),  # numerator of the mean C_L (§11, §12)
         drag_force_mean=N_WING * cycle_mean(np.abs(sums.force_aero[..., 1])),  # numerator of the mean C_D
@@ -964,7 +953,7 @@ def evaluate_pair(params14, wing: Wing, *, m_insect, speed, rho, d_hat, path, op
     k75 = history_element(n_s)
     res = dict(
         t=kin.t,
-        **reduce_cycle(kin, sums, geometry, m_insect=m_insect, rho=rho),
+        **reduce_cycle(kin, sums, geometry, m_insect=m_insect, rho=rho, options=options),
         lift_to_weight_t=sums.lift_to_weight_t,
         thrust_to_weight_t=sums.thrust_to_weight_t,
         power_aero=sums.power_aero,  # signed, before |·|

@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 from .. import model
-from ..model.cycle_means import cycle_mean, induced_power_factor
+from ..model.cycle_means import cycle_mean, induced_power_factor, treated_cycle_mean
 from . import reference_momentum  # Eq. M-7 at the flight condition, written once (the reference's Glauert disc)
 from ..model.options import ARCHES, OPTION, PRECISIONS, history_element
 from ..model.parameters import FORM_FOURIER, PARAMETERS_14
@@ -268,11 +268,13 @@ class Engine:
                          momentum["state"], momentum["v"], float(options.momentum.wake_factor), layout_rows,
                          momentum["kinematics"])
         reduced = np.zeros((n_p, b.N_REDUCED), dtype=self._dtype)
-        b.reduce_cycle(steps, OPTION["negative_power"].code(options.negative_power), reduced)
+        b.reduce_cycle(steps, OPTION["negative_power"].code(options.negative_power),
+                       OPTION["power_quadrature"].code(options.power_quadrature), reduced)
         self._compiled(variant, label, started)
         out = self._results(reduced, steps, history, params, insect, flight, n_s, n_t, histories)
         out.update(storage_limits(steps, [w * b.PAIR_STRIDE + b.P_PAERO for w in range(n_pairs)],
-                                  [w * b.PAIR_STRIDE + b.P_PINER for w in range(n_pairs)], options.negative_power))
+                                  [w * b.PAIR_STRIDE + b.P_PINER for w in range(n_pairs)], options.negative_power,
+                                  options.power_quadrature))
         self._induced_power(out, reduced, momentum, insect, flight, options, r, n_s, histories)
         return out
 
@@ -418,19 +420,18 @@ class Engine:
         return out
 
 
-def storage_limits(steps, aero_channels, inertial_channels, negative_power: str) -> dict:
+def storage_limits(steps, aero_channels, inertial_channels, negative_power: str, power_quadrature: str) -> dict:
     """The total power at the two elastic-storage limits (docs/MODEL.md section 10), host-side from
     the signed per-step powers per kg of each pair (steps: (P, n_t, channels)): zero storage, the
-    sum P_aero + P_iner of each pair treated per step by `negative_power` (|.| or max(., 0)), and
-    perfect storage, the cycle mean of the signed sum; trapezoidal cycle means (section 11) over
-    each pair's own cycle, added over the pairs."""
+    sum P_aero + P_iner of each pair treated by `negative_power` (|.| or max(., 0)) and averaged by
+    `power_quadrature`, and perfect storage, the trapezoidal cycle mean of the signed sum (section
+    11); each over its pair's own cycle, added over the pairs."""
     st = np.asarray(steps, dtype=np.float64)
 
     zero = np.zeros(st.shape[0])
     perfect = np.zeros(st.shape[0])
     for aero, inertial in zip(aero_channels, inertial_channels):
         total = np.ascontiguousarray(st[:, :, aero] + st[:, :, inertial])
-        treated = np.abs(total) if negative_power == "abs" else np.maximum(total, 0.0)
-        zero += cycle_mean(treated)
+        zero += treated_cycle_mean(total, negative_power, power_quadrature)
         perfect += cycle_mean(total)
     return {"power_total_zero_storage_per_kg": zero, "power_total_perfect_storage_per_kg": perfect}

@@ -1,5 +1,6 @@
 """Host-side figures that the engine and the reference both compute from their per-step or
-cycle-mean arrays, written once: the trapezoidal cycle mean (docs/MODEL.md section 11) and the
+cycle-mean arrays, written once: the trapezoidal cycle mean (docs/MODEL.md section 11), the cycle
+mean of the treated power (power_quadrature, section 11) and the
 induced power factor k (Eq. M-7, section 6b; the ideal induced power at the flight condition is
 taichi_flap.engine.reference_momentum.ideal_induced_power, Glauert's disc, used by both engines). The kernels keep their
 own trapezoid (kernels/bemt.py `reduce_cycle`); these are the NumPy versions."""
@@ -14,6 +15,33 @@ def cycle_mean(x):
     depend on the batch."""
     n = x.shape[1]
     return (np.sum(x, axis=1) - 0.5 * (x[:, 0] + x[:, -1])) / (n - 1)
+
+
+def treated_cycle_mean(power, negative_power: str, power_quadrature: str):
+    """Cycle mean over axis 1 of the signed power's treatment, |P| or max(P, 0) by `negative_power`
+    (section 10), by `power_quadrature` (section 11): 'trapezoid', the trapezoidal rule on the
+    treated samples; 'interpolant', the exact mean of the treated linear interpolant between the
+    samples: interval by interval the trapezoid where both ends share a sign, and across a zero
+    crossing (a b < 0) the integral of the interpolant's treatment, (a^2 + b^2) / (2 (|a| + |b|))
+    for |P| and max(a, b)^2 / (2 (|a| + |b|)) for max(P, 0), per unit interval."""
+    power = np.asarray(power, dtype=np.float64)
+    if negative_power == "abs":
+        treated = np.abs(power)
+    elif negative_power == "positive_part":
+        treated = np.maximum(power, 0.0)
+    else:
+        raise ValueError(f"unknown negative_power {negative_power!r}")
+    if power_quadrature == "trapezoid":
+        return cycle_mean(treated)
+    if power_quadrature != "interpolant":
+        raise ValueError(f"unknown power_quadrature {power_quadrature!r}")
+    a, b = power[:, :-1], power[:, 1:]
+    interval = 0.5 * (treated[:, :-1] + treated[:, 1:])
+    crossing = a * b < 0.0
+    ends = np.where(crossing, np.abs(a) + np.abs(b), 1.0)
+    top = a * a + b * b if negative_power == "abs" else np.maximum(a, b) ** 2
+    interval = np.where(crossing, 0.5 * top / ends, interval)
+    return np.sum(interval, axis=1) / (power.shape[1] - 1)
 
 
 def induced_power_factor(power_aero, p_ideal):

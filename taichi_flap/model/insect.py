@@ -120,6 +120,7 @@ class ModelOptions:
     flight_direction: str = OPTION["flight_direction"].default
     power_pairing: str = OPTION["power_pairing"].default
     negative_power: str = OPTION["negative_power"].default
+    power_quadrature: str = OPTION["power_quadrature"].default
     wing_inertia: str = OPTION["wing_inertia"].default
     pitch_phase_sign: int = OPTION["pitch_phase_sign"].default
     derivatives: str = OPTION["derivatives"].default

@@ -59,6 +59,11 @@ OPTIONS = (
            "exact rigid-body power -M.Omega_wing, or Eqs. 3-23/3-24 as printed (M_x Om_eta + ...)"),
     Option("negative_power", ("abs", "positive_part"),
            "cycle mean of |P| (negative work lost as heat) or of max(P, 0) (no cost for negative work)"),
+    Option("power_quadrature", ("interpolant", "trapezoid"),
+           "cycle mean of the treated power (|P| or max(P, 0), negative_power): the exact mean of the treatment of "
+           "P's linear interpolant between the time samples, each zero crossing placed between its two samples "
+           "(smooth in the parameters), or the trapezoidal rule on the treated samples (section 11; a kink in the "
+           "parameters wherever a sample changes sign)"),
     Option("wing_inertia", ("dalembert", "eq_3_15"),
            "wing inertia as -m a (d'Alembert) or Eq. 3-15 with flapping-only velocities", codes=(1, 0)),
     Option("pitch_phase_sign", (1, -1), "sign of the pitch phase in Eq. 3-6 (sin(2 pi f t + s Phi_eta))",
@@ -83,6 +88,7 @@ ANGLE_OF_ATTACK_PRINTED = OPTION["angle_of_attack"].code("printed")
 FLIGHT_DIRECTION_PLUS_Y = OPTION["flight_direction"].code("+y")
 POWER_PAIRING_RIGID_BODY = OPTION["power_pairing"].code("rigid_body")
 NEGATIVE_POWER_POSITIVE_PART = OPTION["negative_power"].code("positive_part")
+POWER_QUADRATURE_TRAPEZOID = OPTION["power_quadrature"].code("trapezoid")
 WING_INERTIA_EQ_3_15 = OPTION["wing_inertia"].code("eq_3_15")
 DERIVATIVES_FINITE_DIFFERENCE = OPTION["derivatives"].code("finite_difference")
 COEFFICIENTS_THESIS = OPTION["coefficients"].code("thesis")

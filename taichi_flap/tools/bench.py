@@ -37,6 +37,7 @@ import time
 import numpy as np
 
 from .. import model
+from ..model.options import OPTION
 from ..model.parameters import ANGLE_PARAMETERS, DEG, I_WEAVING_SHAPE_K, N_PARAMETERS
 
 FLOPS_KINEMATICS_PER_STEP = 1500  # 4 angle sets (~156 each) + 4 span directions (~210 each) + FD
@@ -128,7 +129,9 @@ def run(n_particles=140, n_span=100, n_time=1000, repeats=5, ref_particles=4, re
     t_whole = _median_time(lambda: whole.update(engine.evaluate(params, insect, flight, opts, res)), repeats)
     t_whole_thesis = _median_time(lambda: whole_thesis.update(engine.evaluate(params, insect, flight, thesis, res)),
                                   repeats)
-    t_red = _median_time(lambda: (bemt.reduce_cycle(steps, 0, reduced), sync()), repeats)
+    reduce_codes = (OPTION["negative_power"].code(opts.negative_power),
+                    OPTION["power_quadrature"].code(opts.power_quadrature))
+    t_red = _median_time(lambda: (bemt.reduce_cycle(steps, *reduce_codes, reduced), sync()), repeats)
     sweeps = float(np.mean(whole_thesis["induction_sweeps_per_element_step"]))
     annulus_iterations = float(np.mean(whole["induction_mean_iterations"]))
 
@@ -152,7 +155,7 @@ def run(n_particles=140, n_span=100, n_time=1000, repeats=5, ref_particles=4, re
     sums = reference.span_sums_and_power(kin, flow, loads, geometry, m_insect=insect.body_mass, d_hat=d_hat,
                                          options=off)
     t_ref_red = _median_time(lambda: reference.reduce_cycle(kin, sums, geometry, m_insect=insect.body_mass,
-                                                            rho=flight.air_density), ref_repeats)
+                                                            rho=flight.air_density, options=opts), ref_repeats)
     agree = 0.0
     for options, result in ((opts, whole), (thesis, whole_thesis)):
         ref_check = reference.evaluate(rp, insect, flight, options, res)
