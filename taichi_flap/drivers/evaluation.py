@@ -14,6 +14,7 @@ import time
 import numpy as np
 
 from .. import __version__, model
+from ..model.cycle_means import treated_power
 from ..runs import folder as run_folder
 from . import spanwise
 from ..case import PAIR_NAMES, Case, kinematics_to_case_units
@@ -282,9 +283,9 @@ def history_columns(on: dict, off: dict, case: Case) -> dict:
     deg_per_rad = 180.0 / math.pi
     weight_N = case.insect.body_mass * model.GRAVITY
     n_pairs = on["lift_to_weight_t_by_pair"].shape[2]
-    counted = (lambda x: np.maximum(x, 0.0)) if case.options.negative_power == "positive_part" else np.abs
-    power_total = sum(counted(on["power_aero_t_by_pair"][0, :, w]) + counted(on["power_inertial_t_by_pair"][0, :, w])
-                      for w in range(n_pairs))
+    rule = case.options.negative_power
+    power_total = sum(treated_power(on["power_aero_t_by_pair"][0, :, w], rule)
+                      + treated_power(on["power_inertial_t_by_pair"][0, :, w], rule) for w in range(n_pairs))
     cols = {
         "time_s": t,
         "cycle_fraction": t / t[-1],

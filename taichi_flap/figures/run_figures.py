@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from . import style as ps
+from ..model.cycle_means import treated_power
 from ..model.parameters import PARAMETERS
 from .style import DPI, STYLE, WITH, WITHOUT  # noqa: F401  (re-exported: notebook, study_plots)
 from ..runs.warnings import bounds_of, on_bounds  # noqa: F401  (on_bounds: re-exported)
@@ -142,8 +143,7 @@ def forces_figure(s, h, path, formats=("png",)) -> Path:
 
 def _counted(x, s):
     """The power the model counts (Eq. 3-25): |P| or max(P, 0) by the negative_power option."""
-    rule = s.get("settings", {}).get("model", {}).get("negative_power", "abs")
-    return np.maximum(x, 0.0) if rule == "positive_part" else np.abs(x)
+    return treated_power(x, s.get("settings", {}).get("model", {}).get("negative_power", "abs"))
 
 
 def power_figure(s, h, path, formats=("png",)) -> Path:

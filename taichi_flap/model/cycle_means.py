@@ -1,6 +1,6 @@
 """Host-side figures that the engine and the reference both compute from their per-step or
-cycle-mean arrays, written once: the trapezoidal cycle mean (docs/MODEL.md section 11), the cycle
-mean of the treated power (power_quadrature, section 11) and the
+cycle-mean arrays, written once: the trapezoidal cycle mean (docs/MODEL.md section 11), the treated
+power (negative_power, section 10) and its cycle mean (power_quadrature, section 11) and the
 induced power factor k (Eq. M-7, section 6b; the ideal induced power at the flight condition is
 taichi_flap.engine.reference_momentum.ideal_induced_power, Glauert's disc, used by both engines). The kernels keep their
 own trapezoid (kernels/bemt.py `reduce_cycle`); these are the NumPy versions."""
@@ -17,6 +17,16 @@ def cycle_mean(x):
     return (np.sum(x, axis=1) - 0.5 * (x[:, 0] + x[:, -1])) / (n - 1)
 
 
+def treated_power(power, negative_power: str):
+    """The power the cycle mean counts, sample by sample (negative_power, section 10): |P| (negative
+    work costs as much as positive, as printed) or max(P, 0) (negative work is lost at no cost)."""
+    if negative_power == "abs":
+        return np.abs(power)
+    if negative_power == "positive_part":
+        return np.maximum(power, 0.0)
+    raise ValueError(f"unknown negative_power {negative_power!r}")
+
+
 def treated_cycle_mean(power, negative_power: str, power_quadrature: str):
     """Cycle mean over axis 1 of the signed power's treatment, |P| or max(P, 0) by `negative_power`
     (section 10), by `power_quadrature` (section 11): 'trapezoid', the trapezoidal rule on the
@@ -25,12 +35,7 @@ def treated_cycle_mean(power, negative_power: str, power_quadrature: str):
     crossing (a b < 0) the integral of the interpolant's treatment, (a^2 + b^2) / (2 (|a| + |b|))
     for |P| and max(a, b)^2 / (2 (|a| + |b|)) for max(P, 0), per unit interval."""
     power = np.asarray(power, dtype=np.float64)
-    if negative_power == "abs":
-        treated = np.abs(power)
-    elif negative_power == "positive_part":
-        treated = np.maximum(power, 0.0)
-    else:
-        raise ValueError(f"unknown negative_power {negative_power!r}")
+    treated = treated_power(power, negative_power)
     if power_quadrature == "trapezoid":
         return cycle_mean(treated)
     if power_quadrature != "interpolant":
