@@ -215,3 +215,71 @@ def test_the_steps_follow_each_dimensions_third_derivative():
     steps, T = s.steps_for(np.full(3, 0.5), 1e-9, 10.0)
     assert T[0] == 1.0 and T[1:] == pytest.approx(k[1:] / 10.0, rel=1e-3)
     assert steps == pytest.approx((3e-9 / np.maximum(1.0, k / 10.0)) ** (1 / 3), rel=1e-3)
+
+
+def test_forward_differences_are_first_order_with_n_plus_one_members():
+    """differences="forward": one batch of n + 1 members (u and u + h e_i; u - h e_i where u_i + h
+    would leave the box), every member inside the box, and an error h f''/2 per dimension: halving
+    the step halves it (first order), where the central rule's error is second order."""
+    from taichi_flap.optimise.polish import _Counter, _Scaled
+
+    k = np.array([2.0, 6.0, 0.5])  # f = 1 + sum k_i u_i^2 / 2: f'' = k_i, f''' = 0
+    batches = []
+
+    def fun(X):
+        batches.append(X.copy())
+        return 1.0 + X ** 2 @ k / 2, (1.0 - X[:, :1]) ** 2
+
+    s = _Scaled(_Counter(fun), np.zeros(3), np.ones(3), np.arange(3), np.zeros(3), differences="forward")
+    u = np.array([0.3, 0.6, 1.0])  # the last at its upper bound: a backward member
+    h = 1e-3
+    grad, jac = s.forward_differences(u, h)
+    assert batches[-1].shape == (4, 3) and np.all((batches[-1] >= 0) & (batches[-1] <= 1))
+    assert batches[-1][3, 2] == pytest.approx(1.0 - h)
+    exact = k * u
+    signs = np.array([1.0, 1.0, -1.0])
+    assert grad == pytest.approx(exact + signs * h * k / 2, rel=1e-9)  # the truncation error h f''/2
+    assert jac[0] == pytest.approx([-2 * (1 - 0.3) + h, 0.0, 0.0], abs=1e-12)
+    half, _ = s.forward_differences(u, h / 2)
+    assert np.abs(half - exact) == pytest.approx(np.abs(grad - exact) / 2, rel=1e-6)
+    s.step = h
+    assert s.derivatives(u)[0] == pytest.approx(grad, rel=1e-12)  # SLSQP's gradients: the forward ones
+    with pytest.raises(ValueError, match="differences must be one of"):
+        polish(analytic, [0.0, 0.0, 3.0, 2.0], LOWER, UPPER, differences="backward")
+
+
+def test_forward_starts_then_a_central_final_polish_certify_the_known_optimum():
+    """polish_phase's default: the starts polished with forward differences (n + 1 = 4 members per
+    gradient), the final polish central (2n + 1 = 7), whose certificate is the one reported: the
+    analytic optimum to 1e-6 with its multipliers, as with central differences throughout."""
+    from taichi_flap.optimise.polish import SEARCH_DIFFERENCES, forward_step_for_noise, polish_phase
+
+    assert SEARCH_DIFFERENCES == "forward"
+    sizes = []
+
+    def fun(X):
+        sizes.append(X.shape[0])
+        return analytic(X)
+
+    starts = [[-2.0, 2.5, 3.0, 1.0], [2.5, -2.5, 4.0, 3.0]]
+    phase = polish_phase(fun, starts, LOWER, UPPER, integers={3: (1, 2, 3)})
+    first_final = sum(r.evaluations for r in phase.starts)  # the starts' members come first
+    n_start_members = 0
+    for size in sizes:
+        if n_start_members >= first_final:
+            break
+        n_start_members += size
+        assert size in (1, 4, 18)  # line-search points, forward gradients, the noise probe
+    assert 7 in sizes[len(sizes) // 2:]  # the final polish's central gradients
+    final = phase.final
+    assert np.allclose(final.x[:3], [1.5, 0.5, 0.0], atol=1e-6) and final.x[3] == 2
+    # the final polish starts where a forward one ended (1.8e-6 here) and stops on SLSQP's ftol
+    # 1e-10 of the objective's change: well below the 1e-3 tolerance, as with central starts
+    assert final.certificate.certified and final.certificate.stationarity < 1e-5
+    assert final.certificate.multipliers[0] == pytest.approx(1.0, abs=1e-6)
+    assert final.certificate.bound_multipliers[2] == pytest.approx(2.0, abs=1e-6)
+    # the forward starts end near the optimum too: first-order gradients at the step 2 eps^(1/2)
+    assert all(abs(r.fun - 1.66) < 1e-5 for r in phase.starts)
+    assert phase.starts[0].step == forward_step_for_noise(phase.starts[0].noise)
+    central = polish_phase(analytic, starts, LOWER, UPPER, integers={3: (1, 2, 3)}, search_differences="central")
+    assert central.final.fun == pytest.approx(final.fun, abs=1e-9)

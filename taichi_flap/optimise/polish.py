@@ -38,6 +38,15 @@ size 40 is not 40 times noisier than one in L/W); eps is the largest of them, an
 floored by the objective's own part only. The rule is applied at each polish's start; SLSQP and the
 certificate use the same steps (the certificate is of the gradient SLSQP converged on). ``step=``
 overrides the rule (one step for every dimension).
+
+Forward differences (``differences="forward"``, the search-grid starts of ``polish_phase`` by default):
+u itself and u + h e_i (u - h e_i at the upper bound), n + 1 members per gradient, with the error
+~ 2 eps / h from the noise and ~ h |f''| / 2 from truncation, smallest at h = 2 (eps / |f''|)^(1/2);
+the step is h = 2 eps^(1/2) (|f''| = 1 in scaled, relative units), clipped as above
+(``forward_step_for_noise``). Its gradient is first-order, good to about eps^(1/2) |f''| (for the hawk
+moth's noise of 5e-11 on 40 x 400, 1.4e-5 times the curvature): enough to bring a start to its local
+optimum and rank the starts, not to certify one. The final polish of ``polish_phase`` is always central
+(its certificate is the one reported).
 """
 from __future__ import annotations
 
@@ -71,6 +80,19 @@ TARGET_MARGIN = 0.1  # SLSQP aims at c >= 0.1 x feasibility_tolerance: c >= 0 ex
 # elsewhere counts any c < 0 as infeasible), a shift of the optimum far below the tolerances
 
 BatchFunction = Callable[[np.ndarray], "tuple[np.ndarray, np.ndarray]"]
+
+
+DIFFERENCES = ("central", "forward")  # finite differences of a polish (module docstring)
+SEARCH_DIFFERENCES = "forward"  # polish_phase's search-grid starts (and the best one's continuation); the
+# final polish is central (docs/OPTIMISATION.md, tenth round)
+
+
+def forward_step_for_noise(eps: float) -> float:
+    """The forward-difference step (scaled coordinates) for a relative noise eps: 2 eps^(1/2),
+    clipped to [STEP_MIN, STEP_MAX] (module docstring)."""
+    if not math.isfinite(eps) or eps <= 0:
+        return STEP_MIN
+    return float(min(STEP_MAX, max(STEP_MIN, 2.0 * math.sqrt(eps))))
 
 
 def step_for_noise(eps: float) -> float:
@@ -133,8 +155,9 @@ class _Counter:
 class _Scaled:
     """fun in scaled coordinates of the continuous dimensions, integers held; caches by u."""
 
-    def __init__(self, counter, lower, upper, cont, template):
+    def __init__(self, counter, lower, upper, cont, template, differences="central"):
         self.counter, self.lower, self.upper, self.cont, self.template = counter, lower, upper, cont, template
+        self.scheme = differences  # the gradients SLSQP gets (derivatives): central or forward
         self.width = upper[cont] - lower[cont]
         self.points = {}  # u bytes -> (f, c)
         self.where = {}  # u bytes -> u
@@ -170,7 +193,8 @@ class _Scaled:
         key = u.tobytes()
         if key in self.gradients:
             return self.gradients[key]
-        grad, jac = self.differences(u, self.step)
+        grad, jac = (self.differences(u, self.step) if self.scheme == "central"
+                     else self.forward_differences(u, self.step))
         self.gradients[key] = (grad, jac)
         return grad, jac
 
@@ -213,6 +237,23 @@ class _Scaled:
             else:
                 grad[i] = (-3 * f0 + 4 * f[a] - f[b]) / (2 * h)
                 jac[:, i] = (-3 * c0 + 4 * c[a] - c[b]) / (2 * h)
+        return grad, jac
+
+    def forward_differences(self, u, step):
+        """(grad f (n,), jac c (m, n)) at u by forward differences with the step(s) ``step``: u and
+        u + h e_i (u - h e_i where u_i + h would leave the box), one batch of n + 1 members, not cached."""
+        u = np.asarray(u, float)
+        n = u.size
+        steps = np.broadcast_to(np.asarray(step, float), (n,))
+        signs = np.where(u + steps <= 1.0, 1.0, -1.0)
+        members = np.vstack([u[None, :], u[None, :] + np.diag(signs * steps)])
+        f, c = self.counter(self.to_x(members))
+        key = u.tobytes()
+        if key not in self.points:
+            self.points[key], self.where[key] = (float(f[0]), c[0]), u.copy()
+        h = signs * steps
+        grad = (f[1:] - f[0]) / h
+        jac = ((c[1:] - c[0][None, :]) / h[:, None]).T
         return grad, jac
 
     def steps_for(self, u, eps, f_scale, constraint_scales=None):
@@ -277,7 +318,7 @@ def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[i
            tolerance: float = KKT_TOLERANCE, feasibility_tolerance: float = FEASIBILITY_TOLERANCE,
            ftol: Optional[float] = None, margin: Optional[float] = None,
            max_evaluations: Optional[int] = None, refine: int = 0,
-           constraint_scales=None) -> PolishResult:
+           constraint_scales=None, differences: str = "central") -> PolishResult:
     """Polish x0 (problem units) on ``fun`` within [lower, upper]: SLSQP for each combination of the
     integer dimensions' allowed values, the best kept by Deb's rule, with its KKT certificate
     (taichi_flap.optimise.certificate; ``tolerance`` is the certificate's). ``step``: the
@@ -289,10 +330,14 @@ def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[i
     ``margin``: SLSQP aims at c >= margin (default TARGET_MARGIN x feasibility_tolerance).
     ``constraint_scales`` (m,): each constraint's noise is measured relative to its scale (the
     objective's relative to |f(x0)|); default 1 each (constraints of order 1).
+    ``differences``: "central" (2n + 1 members per gradient, the step rule of the module docstring) or
+    "forward" (n + 1 members, the step 2 eps^(1/2); first-order: a start's polish, not a certificate).
     ``max_evaluations``: budget of members over all integer values; when spent, SLSQP stops and the
     best point evaluated so far is kept (the certificate's own batch is allowed beyond it)."""
     from scipy.optimize import minimize
 
+    if differences not in DIFFERENCES:
+        raise ValueError(f"differences must be one of {DIFFERENCES}, not {differences!r}")
     lower = np.asarray(lower, float).reshape(-1)
     upper = np.asarray(upper, float).reshape(-1)
     x0 = np.clip(np.asarray(x0, float).reshape(-1), lower, upper)
@@ -307,7 +352,7 @@ def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[i
         template = x0.copy()
         for k, value in zip(sorted(integers), combo):
             template[k] = value
-        scaled = _Scaled(counter, lower, upper, cont, template)
+        scaled = _Scaled(counter, lower, upper, cont, template, differences)
         u0 = (x0[cont] - lower[cont]) / scaled.width
         if kept is not None and counter.max_evaluations is not None and \
                 counter.evaluations + 2 * cont.size + 10 > counter.max_evaluations:
@@ -319,6 +364,8 @@ def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[i
         noise = float(max(objective_noise, np.max(constraint_noise, initial=0.0)))  # sets the step
         if step is not None:
             scaled.step = float(step)
+        elif differences == "forward":  # 2 eps^(1/2), one step for every dimension
+            scaled.step = forward_step_for_noise(noise)
         else:  # (3 noise / T_i)^(1/3) per dimension, T_i its measured third derivative (at least 1)
             scaled.step, _ = scaled.steps_for(u0, noise, f_scale, constraint_scales)
         counter.enforce = True
@@ -389,14 +436,17 @@ def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[i
             grad, jac = scaled.derivatives(u)
             cert = kkt_certificate(u, grad, c, jac, f_scale=f_scale, tolerance=tolerance,
                                    feasibility_tolerance=feasibility_tolerance)
-        grad2, jac2 = scaled.differences(u, 2.0 * np.asarray(scaled.step, float))  # the step's check
+        twice = 2.0 * np.asarray(scaled.step, float)  # the step's check, in the polish's own differences
+        grad2, jac2 = (scaled.differences(u, twice) if differences == "central"
+                       else scaled.forward_differences(u, twice))
         cert.stationarity_twice_the_step = kkt_certificate(u, grad2, c, jac2, f_scale=f_scale, tolerance=tolerance,
                                                            feasibility_tolerance=feasibility_tolerance).stationarity
         feasible = bool(np.min(c, initial=0.0) >= -feasibility_tolerance)
         violation = float(max(0.0, -np.min(c, initial=0.0)))
         tried.append((dict(zip(sorted(integers), combo)), float(f), feasible, cert.certified))
         candidate = dict(u=u, f=float(f), c=np.asarray(c, float), feasible=feasible, cert=cert,
-                         step=step_for_noise(noise) if step is None else float(step),
+                         step=(step_for_noise(noise) if differences == "central" else forward_step_for_noise(noise))
+                         if step is None else float(step),
                          steps=np.broadcast_to(np.asarray(scaled.step, float), (cont.size,)).copy(),
                          noise=noise, objective_noise=objective_noise, message=message, scaled=scaled,
                          combo=dict(zip(sorted(integers), combo)), grad=grad)
@@ -468,18 +518,21 @@ def rank_of(r: PolishResult) -> tuple:
 def polish_phase(search_fun: BatchFunction, starts, lower, upper, *, integers=None,
                  full_fun: Optional[BatchFunction] = None, report: Optional[Callable[[str], None]] = None,
                  max_evaluations: Optional[int] = None, final_ftol: float = FINAL_FTOL, final_refine: int = REFINE,
-                 **options) -> PhaseResult:
+                 search_differences: str = SEARCH_DIFFERENCES, **options) -> PhaseResult:
     """Polish each start on ``search_fun`` (integers enumerated), keep the best by Deb's rule, polish
     it again on ``full_fun`` (the full grid; None: the search grid is the full grid, ``search_fun``
     again) with its integers held, SLSQP's ftol ``final_ftol`` and up to ``final_refine`` restarts
     while the certificate fails (the final polish, whose certificate is reported); ``options`` go
-    to ``polish``. ``max_evaluations``: the whole phase's budget, an equal share for each start,
+    to ``polish``. ``search_differences``: the finite differences of the starts' polishes and of the best
+    one's continuation on the search grid ("forward": n + 1 members per gradient, or "central"); the
+    final polish is central. ``max_evaluations``: the whole phase's budget, an equal share for each start,
     the final polish the rest (at least one share)."""
     integers = dict(integers or {})
     starts = list(starts)
     if max_evaluations is not None and len(starts) > 1:  # no more starts than the budget affords
         d = len(np.atleast_1d(lower))
-        per_start = MIN_GRADIENTS_PER_START * (2 * (d - len(integers)) + 1) * \
+        members = (2 if search_differences == "central" else 1) * (d - len(integers)) + 1  # per gradient
+        per_start = MIN_GRADIENTS_PER_START * members * \
             max(1, math.prod(len(v) for v in integers.values()))
         affordable = max(1, int(max_evaluations) // per_start - 1)
         if affordable < len(starts):
@@ -490,7 +543,8 @@ def polish_phase(search_fun: BatchFunction, starts, lower, upper, *, integers=No
     share = None if max_evaluations is None else max(1, int(max_evaluations) // (len(starts) + 1))
     results = []
     for k, x0 in enumerate(starts):
-        r = polish(search_fun, x0, lower, upper, integers=integers, max_evaluations=share, **options)
+        r = polish(search_fun, x0, lower, upper, integers=integers, max_evaluations=share,
+                   differences=search_differences, **options)
         results.append(r)
         if report:
             report(f"polish {k + 1}/{len(starts)} (search grid): objective {r.fun:.6g}, "
@@ -504,7 +558,8 @@ def polish_phase(search_fun: BatchFunction, starts, lower, upper, *, integers=No
     if not chosen.message.startswith("Optimization terminated"):  # its share ran out (or its iterations):
         # the best start is continued on the search grid, integers held, with half of what is left
         left = None if max_evaluations is None else max(share, (int(max_evaluations) - used) // 2)
-        more = polish(search_fun, chosen.x, lower, upper, integers=held, max_evaluations=left, **options)
+        more = polish(search_fun, chosen.x, lower, upper, integers=held, max_evaluations=left,
+                      differences=search_differences, **options)
         used += more.evaluations
         if report:
             report(f"polish {best + 1}/{len(starts)} continued (search grid): objective {more.fun:.6g}, "
