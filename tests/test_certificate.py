@@ -54,6 +54,27 @@ def test_the_default_islands_keep_at_least_seven_particles_each():
     assert swarm_islands(replace(base, islands=3), 120) == 3
 
 
+def test_the_default_restarts_and_stop_with_the_polish_and_without():
+    """docs/OPTIMISATION.md, tenth round: with the polish an island restarts once its best improved by no
+    more than 1 % over the window (RESTART_TOLERANCE_WITH_POLISH) and the swarm stops by the thesis's rule
+    on the global best (global_best); without it no restarts (the thesis PSO), and restarts asked for
+    with island_restart_window take the swarm's tolerance and wait for every island (every_island);
+    explicit keys are kept; the polish's search-grid starts use forward differences."""
+    from dataclasses import replace
+    from taichi_flap.case.settings import (RESTART_TOLERANCE_WITH_POLISH, SWARM_STOP_WITH_POLISH, OptimiseSettings,
+                                           swarm_restarts, swarm_stop_rule)
+    base = OptimiseSettings(fixed={}, bounds={})
+    assert RESTART_TOLERANCE_WITH_POLISH == 1e-2 and SWARM_STOP_WITH_POLISH == "global_best"
+    assert swarm_restarts(base) == (base.window, 1e-2) and swarm_stop_rule(base) == "global_best"
+    plain = replace(base, polish=False)
+    assert swarm_restarts(plain) == (None, base.tolerance)
+    asked = replace(plain, island_restart_window=20)
+    assert swarm_restarts(asked) == (20, base.tolerance) and swarm_stop_rule(asked) == "every_island"
+    kept = replace(base, island_restart_tolerance=1e-4, swarm_stop="every_island")
+    assert swarm_restarts(kept) == (base.window, 1e-4) and swarm_stop_rule(kept) == "every_island"
+    assert base.polish_differences == "forward"
+
+
 def test_the_polished_optimum_is_feasible_and_not_worse_than_the_swarms(thesis_and_polished):
     thesis, polished = thesis_and_polished
     cert = polished["certificate"]
@@ -190,13 +211,14 @@ def test_polish_starts_take_the_archive_of_restarted_islands_best_search_first()
     assert cost_of(polish_starts(result, problem, 3, 2)) == [1.0, 3.0, 20.0]
 
 
-def test_default_polish_starts_take_every_search_best_and_at_least_eight():
+def test_default_polish_starts_take_every_search_best_at_least_eight_at_most_sixteen():
     """polish_starts None (the default since issue 19's eighth round): one start per search, so that every
     island's best is polished, and never fewer than MIN_POLISH_STARTS (8). Here 12 islands of 2 particles:
     12 starts, each island's best (the better of its two) once; 3 islands: 8 starts (each island's best,
     then their seconds, then the remaining distinct points). Fails if the default falls back to 8 for many
-    searches (seed 1 of the hawk-moth hover then missed the best basin: docs/OPTIMISATION.md)."""
-    from taichi_flap.case.settings import MIN_POLISH_STARTS
+    searches (seed 1 of the hawk-moth hover then missed the best basin: docs/OPTIMISATION.md). At most
+    MAX_POLISH_STARTS (16, the tenth round): 24 islands of one particle give the 16 best searches' bests."""
+    from taichi_flap.case.settings import MAX_POLISH_STARTS, MIN_POLISH_STARTS
     from taichi_flap.drivers.optimisation import polish_starts
     from taichi_flap.optimise import pso
 
@@ -224,3 +246,5 @@ def test_default_polish_starts_take_every_search_best_and_at_least_eight():
     three = cost_of(polish_starts(result, problem, None, 3))
     assert len(three) == MIN_POLISH_STARTS == 8
     assert three[:3] == sorted(costs.reshape(3, 8).min(axis=1))
+    many = cost_of(polish_starts(result, problem, None, 24))
+    assert MAX_POLISH_STARTS == 16 and many == sorted(costs)[:16]

@@ -238,6 +238,8 @@ def test_cmaes_without_pycma_names_the_key_the_file_and_the_install(tmp_path, mo
 def test_swarm_only_keys_are_refused_with_cmaes(tmp_path):
     with pytest.raises(CaseError, match="optimise.islands.*particle swarm"):
         load_case(small(tmp_path, islands=4))
+    with pytest.raises(CaseError, match="optimise.swarm_stop.*particle swarm"):
+        load_case(small(tmp_path, swarm_stop="global_best"))
 
 
 def test_the_default_global_phase_is_the_swarm_unchanged(tmp_path, engine):

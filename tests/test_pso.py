@@ -550,6 +550,25 @@ def test_stopping_rule_with_restarts():
     assert result.state.island_restarts.tolist() == [5, 5, 5]
 
 
+def test_stop_rule_global_best_with_restarts_is_the_thesis_rule():
+    """stop_rule="global_best": with restarts the run stops as without them, when the global best
+    improved by no more than `tolerance` over `window` iterations: on the flat objective above at
+    iteration 20 (= window), where "every_island" (the default) waits until 22; the restarts go on
+    meanwhile (each island restarted once at 11) and the state keeps its island bookkeeping."""
+    def flat(X):
+        return np.ones(len(X)), np.zeros(len(X))
+
+    box = Problem([-1.0, -1.0], [1.0, 1.0])
+    options = dict(n_particles=12, islands=3, window=20, max_iterations=1000, restart_window=10)
+    result = optimise(flat, box, stop_rule="global_best", **options)
+    assert (result.stop_reason, result.iterations) == ("tolerance", 20)
+    assert result.state.island_restarts.tolist() == [1, 1, 1] and result.state.archive_costs.size == 12
+    assert optimise(flat, box, **options).iterations == 22  # the default rule, every_island
+    assert optimise(flat, box, stop_rule="every_island", **options).iterations == 22
+    with pytest.raises(ValueError, match="stop_rule must be one of"):
+        PSO(flat, box, stop_rule="never")
+
+
 def test_restart_options_and_states_must_match():
     box = Problem([-1.0, -1.0], [1.0, 1.0])
     with pytest.raises(ValueError, match="restart_window"):

@@ -121,19 +121,28 @@ MEANINGS = {
         "island_restart_window": "an island whose best improved by no more than `island_restart_tolerance` over "
                                  "this many iterations of its attempt is re-initialised (uniform in the box, as at "
                                  "iteration 0), its personal bests archived: they count for the global best and "
-                                 "supply polish starts; the search then stops when every island has completed an "
-                                 "attempt since the global best last improved by more than `tolerance` (default: "
+                                 "supply polish starts; the search stops by `swarm_stop` (default: "
                                  "`window` with the polish, no restarts without it; 0: no restarts)",
         "island_restart_tolerance": "relative improvement of an island's best below which `island_restart_window` "
-                                    "restarts it (default: `tolerance`)",
+                                    "restarts it (default: 1e-2 with the polish, `tolerance` without it; `tolerance` "
+                                    "before issue 19's tenth round)",
+        "swarm_stop": "the tolerance stopping rule with island restarts: global_best, the thesis's rule on the "
+                      "global best (it improved by no more than `tolerance` over `window` iterations), or "
+                      "every_island, wait until every island has completed an attempt begun after the global "
+                      "best last improved by more than `tolerance` (default: global_best with the polish, "
+                      "every_island without it; every_island before issue 19's tenth round; docs/OPTIMISATION.md)",
         "polish_starts": "the best distinct personal bests of the swarm polished on the search grid; the best kept "
                          "(continued there if its share ran out), then polished on the full grid to SLSQP ftol 1e-10 "
-                         "(default: one per search, an island's live or archived attempt, at least 8; 8 before "
-                         "issue 19's eighth round)",
+                         "(default: one per search, an island's live or archived attempt, at least 8 and at most 16, "
+                         "the best searches first; 8 before issue 19's eighth round, every search before its tenth)",
         "polish_max_iterations": "SLSQP iterations per polish (per start and integer value)",
         "polish_budget": "the polish evaluates at most this times the swarm's evaluations (an equal share per start; "
                          "the best start's continuation half of what is left, the full grid the rest; when spent the "
                          "best point so far is kept)",
+        "polish_differences": "the finite differences of the search-grid polishes (every start, the best one's "
+                              "continuation): forward, n + 1 members per gradient at the step 2 eps^(1/2), or "
+                              "central, 2n + 1 (docs/OPTIMISATION.md, tenth round); the full-grid polish and its "
+                              "certificate are always central",
         "kkt_tolerance": "certified when the KKT residuals (relative objective change per box width) are below this",
     },
 }

@@ -110,7 +110,7 @@ def _check_cmaes(path, o):
     """global_phase cmaes: pycma importable, and no swarm-only key given (it would be ignored)."""
     from ..optimise.cmaes import INSTALL
 
-    for key in ("islands", "island_restart_window", "island_restart_tolerance"):
+    for key in ("islands", "island_restart_window", "island_restart_tolerance", "swarm_stop"):
         if getattr(o, key) is not None:
             raise CaseError(path, f"optimise.{key}", "is a setting of the particle swarm (global_phase: pso); this "
                                                      "case's global_phase is cmaes: remove it")

@@ -21,6 +21,8 @@ import numpy as np
 from ..model import flight, parameters
 from .. import model
 from ..model.options import OPTIONS
+from ..optimise import pso
+from ..optimise.polish import DIFFERENCES
 from .settings import ARCHES, EXECUTORS, GLOBAL_PHASES, PRECISIONS, EngineSettings, OptimiseSettings
 
 class _Required:
@@ -199,9 +201,11 @@ OPTIMISE_KEYS = {
         "islands": ("", in_range(1, 100000)),
         "island_restart_window": ("", in_range(0, 1000000)),
         "island_restart_tolerance": ("", non_negative),
+        "swarm_stop": ("", one_of(*pso.STOP_RULES)),
         "polish_starts": ("", in_range(1, 1000)),
         "polish_max_iterations": ("", in_range(0, 100000)),
         "polish_budget": ("", positive),
+        "polish_differences": ("", one_of(*DIFFERENCES)),
         "kkt_tolerance": ("", positive),
     }),
 }

@@ -13,6 +13,7 @@ from .. import model
 from ..optimise import cmaes, pso
 from ..model.options import ARCHES, PRECISIONS  # engine.arch, engine.precision (declared once there)
 from ..optimise.certificate import KKT_TOLERANCE
+from ..optimise.polish import DIFFERENCES, SEARCH_DIFFERENCES
 
 GLOBAL_PHASES = ("pso", "cmaes")  # optimise.global_phase: the swarm (the default) or CMA-ES (pycma, optional)
 EXECUTORS = ("in_process", "processes", "dask")  # how a study runs its tasks (taichi_flap.studies.executors)
@@ -62,10 +63,14 @@ class OptimiseSettings:
     island_restart_window: int | None = None  # an island stagnant over this many iterations is re-initialised
     # (None: the swarm's `window` with the polish, no restarts without it; 0: no restarts); see swarm_restarts
     island_restart_tolerance: float | None = None  # ... by no more than this relative improvement (None: `tolerance`)
+    swarm_stop: str | None = None  # the tolerance stopping rule with restarts (taichi_flap.optimise.pso.STOP_RULES;
+    # None: SWARM_STOP_WITH_POLISH with the polish); see swarm_stop_rule
     polish_starts: int | None = None  # distinct personal bests polished on the search grid, the best kept (None:
-    # one per search, at least MIN_POLISH_STARTS; see drivers.optimisation.polish_starts)
+    # one per search, at least MIN_POLISH_STARTS, at most MAX_POLISH_STARTS; see drivers.optimisation.polish_starts)
     polish_max_iterations: int = 100  # SLSQP iterations per polish (and per integer value)
     polish_budget: float = 1.5  # the polish's evaluations at most this times the swarm's (an equal share per start)
+    polish_differences: str = SEARCH_DIFFERENCES  # the search-grid polishes' finite differences (forward or
+    # central, taichi_flap.optimise.polish.DIFFERENCES); the full-grid polish and its certificate are central
     kkt_tolerance: float = KKT_TOLERANCE  # the certificate's tolerance (taichi_flap.optimise.certificate)
 
 
@@ -76,9 +81,16 @@ def global_budget(settings: OptimiseSettings, n_particles: int) -> int:
 
 
 ISLANDS_WITH_POLISH = 16  # the default global phase (docs/OPTIMISATION.md, third and sixth rounds; 8 before)
+RESTART_TOLERANCE_WITH_POLISH = 1e-2  # an island restarts once its best improved by no more than 1 % over the
+# restart window: the polish takes each attempt's best to its local optimum, so an attempt need only find a
+# basin (docs/OPTIMISATION.md, tenth round; the swarm's `tolerance`, 1e-4, before it)
+SWARM_STOP_WITH_POLISH = "global_best"  # the thesis's rule on the global best, also with restarts (tenth
+# round; pso.DEFAULT_STOP_RULE, every_island, before it)
 MIN_ISLAND_PARTICLES = 7  # the default never splits the swarm into islands of fewer particles than this
 MIN_POLISH_STARTS = 8  # the default polishes every search's best, and at least this many starts (8: the
 # default before issue 19's eighth round, for every swarm)
+MAX_POLISH_STARTS = 16  # ... and at most this many, the best searches' bests (tenth round: the restarts at 1 %
+# make 28-47 searches on the hawk-moth hover, and its best basin was found within the first 4 starts)
 
 
 def swarm_islands(settings: OptimiseSettings, n_particles: int) -> int:
@@ -95,15 +107,24 @@ def swarm_islands(settings: OptimiseSettings, n_particles: int) -> int:
 def swarm_restarts(settings: OptimiseSettings) -> tuple:
     """(restart_window, restart_tolerance) of the swarm's island restarts (taichi_flap.optimise.pso):
     `optimise.island_restart_window`, else the swarm's `window` with the polish and None (no restarts:
-    the thesis PSO as printed) without it; 0 is None. The tolerance: `island_restart_tolerance`, else the
-    swarm's `tolerance` (docs/OPTIMISATION.md, fifth round)."""
+    the thesis PSO as printed) without it; 0 is None. The tolerance: `island_restart_tolerance`, else
+    RESTART_TOLERANCE_WITH_POLISH with the polish and the swarm's `tolerance` without it
+    (docs/OPTIMISATION.md, fifth and tenth rounds)."""
     window = settings.island_restart_window
     if window is None:
         window = settings.window if settings.polish else None
     tolerance = settings.island_restart_tolerance
     if tolerance is None:
-        tolerance = settings.tolerance if settings.tolerance is not None else pso.DEFAULT_RESTART_TOLERANCE
+        tolerance = (RESTART_TOLERANCE_WITH_POLISH if settings.polish else
+                     settings.tolerance if settings.tolerance is not None else pso.DEFAULT_RESTART_TOLERANCE)
     return (int(window) if window else None), float(tolerance)
+
+
+def swarm_stop_rule(settings: OptimiseSettings) -> str:
+    """The swarm's tolerance stopping rule with island restarts (taichi_flap.optimise.pso, Stopping):
+    `optimise.swarm_stop`, else SWARM_STOP_WITH_POLISH with the polish and pso.DEFAULT_STOP_RULE without
+    it (docs/OPTIMISATION.md, tenth round)."""
+    return settings.swarm_stop or (SWARM_STOP_WITH_POLISH if settings.polish else pso.DEFAULT_STOP_RULE)
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,8 @@ from .. import __version__, model
 from ..optimise import cmaes, pso
 from ..runs import checkpoint, folder as run_folder
 from ..case import Case, kinematics_to_case_units
-from ..case.settings import MIN_POLISH_STARTS, global_budget, swarm_islands, swarm_restarts
+from ..case.settings import (MAX_POLISH_STARTS, MIN_POLISH_STARTS, global_budget, swarm_islands, swarm_restarts,
+                             swarm_stop_rule)
 from ..case.space import (ParameterSpace)  # noqa: F401 (taichi_flap.drivers.optimisation.ParameterSpace, as before)
 from ..runs.warnings import optimisation_warnings
 from .evaluation import run_evaluation, settings_of
@@ -247,7 +248,7 @@ def run_search(case: Case, search: Search, engine, out_dir, state=None, history=
                                                                          recorder.checkpoint_extra),
                      checkpoint_every=settings.checkpoint_every, callback=recorder.callback,
                      islands=swarm_islands(settings, search.n_particles), restart_window=restart_window,
-                     restart_tolerance=restart_tolerance).run(state)
+                     restart_tolerance=restart_tolerance, stop_rule=swarm_stop_rule(settings)).run(state)
     progress.close()
     return result, time.perf_counter() - t0, history
 
@@ -270,6 +271,7 @@ def restart_summary(settings, result: pso.Result) -> dict:
     window, tolerance = swarm_restarts(settings)
     state = result.state
     return {"island_restart_window": window, "island_restart_tolerance": tolerance if window else None,
+            "swarm_stop": swarm_stop_rule(settings) if window else None,
             "island_restarts": [int(r) for r in state.island_restarts] if state.restarts
             else [0] * swarm_islands(settings, result.state.positions.shape[0])}
 
@@ -376,7 +378,7 @@ def polish_function(case: Case, search: Search, engine, resolution, mode: Flight
 def polish_starts(result: pso.Result, problem: pso.Problem, count: int | None, islands: int = 1) -> list:
     """The starts of the polish: the swarm's best, then the best distinct personal bests
     (taichi_flap.optimise.polish.distinct_starts), `count` in all (None, the default: one per search, at
-    least MIN_POLISH_STARTS, so that every search's best is polished); with several islands or island restarts,
+    least MIN_POLISH_STARTS, at most MAX_POLISH_STARTS: the best searches' bests); with several islands or island restarts,
     each search's best distinct ones in turn, a search being an island's live attempt or one of its ended
     attempts in the archive (pso.SwarmState.archive_*), the searches ordered by their best (Deb's rule;
     ties: island, then attempt): the best search's best, the second's best, ..., the best search's
@@ -408,7 +410,7 @@ def _starts_by_search(best_position, positions, costs, violations, group, attemp
 
     searches = sorted(set(zip(group.tolist(), attempt.tolist())))
     if count is None:
-        count = max(MIN_POLISH_STARTS, len(searches))
+        count = min(MAX_POLISH_STARTS, max(MIN_POLISH_STARTS, len(searches)))
     if len(searches) == 1:
         picks = distinct_starts(positions, costs, violations, problem.lower, problem.upper, count,
                                 integers=tuple(problem.integers))
@@ -446,6 +448,7 @@ def run_polish(case: Case, search: Search, result: pso.Result, engine, stream=No
                          report=lambda line: print(line, file=out, flush=True),
                          max_iterations=settings.polish_max_iterations, tolerance=settings.kkt_tolerance,
                          max_evaluations=int(math.ceil(settings.polish_budget * result.evaluations)),
+                         search_differences=settings.polish_differences,
                          constraint_scales=search.mode.constraint_scales())
     return phase, time.perf_counter() - t0
 
@@ -482,6 +485,7 @@ def certificate_summary(case: Case, search: Search, result: pso.Result, phase=No
         "evaluations": int(result.evaluations + phase.evaluations), "global_evaluations": int(result.evaluations),
         "polish_evaluations": int(phase.evaluations), "polish_full_grid_evaluations": int(phase.full_evaluations),
         "polish_iterations": int(phase.iterations), "polish_starts": len(phase.starts),
+        "polish_differences": settings.polish_differences,
         "polish_start_objectives": [float(r.fun) for r in phase.starts],
         "polish_wall_time_s": float(polish_time),
         "grid": {"span_elements": grid.span_elements, "time_steps": grid.time_steps},

@@ -67,10 +67,11 @@ Island restarts (``restart_window``; default None: none, the thesis PSO as print
     index order, before that iteration's r1 and r2), they are evaluated in that iteration's batch
     without moving, and those evaluations become their personal bests. The global best is a
     record and keeps the archived points' best. With restarts the tolerance stopping rule is
-    replaced by: stop when every island has *completed* an attempt that began after the global
-    best last improved by more than ``tolerance`` (relative; any improvement of an infeasible
-    best counts), i.e. every island made one whole independent search since and none improved
-    it (``SwarmState.island_done``).
+    ``stop_rule``'s: "global_best" the rule above on the global best, as without
+    restarts; "every_island" (the default) stop when every island has *completed* an attempt that began after
+    the global best last improved by more than ``tolerance`` (relative; any improvement of an
+    infeasible best counts), i.e. every island made one whole independent search since and none
+    improved it (``SwarmState.island_done``, kept in the state under either rule).
 
 Reproducibility and checkpoints:
     the random numbers come from ``numpy.random.Generator(PCG64(seed))``; the generator's
@@ -110,6 +111,8 @@ DEFAULT_SEED = 1  # also the default `optimise.seed` of a case (taichi_flap.case
 DEFAULT_RESTART_TOLERANCE = DEFAULT_TOLERANCE
 
 STOP_REASONS = ("max_iterations", "tolerance", "interrupted")
+STOP_RULES = ("global_best", "every_island")  # the tolerance rule with restarts (module docstring, Stopping)
+DEFAULT_STOP_RULE = "every_island"  # the fifth round's rule (docs/OPTIMISATION.md, fifth and tenth rounds)
 CHECKPOINT_FORMAT = "taichi_flap.pso.SwarmState/1"  # the format name, kept from before the move to optimise/
 
 Objective = Callable[[np.ndarray], "tuple[np.ndarray, np.ndarray]"]
@@ -456,6 +459,9 @@ class PSO:
         (``SwarmState.archive_*``); the tolerance stopping rule then waits for every island to
         complete an attempt begun after the global best's last improvement. ``restart_window=None``
         (the default): no restarts.
+    stop_rule : the tolerance stopping rule with restarts: "global_best" (the thesis's rule
+        on the global best, as without restarts) or "every_island" (default; wait for every island to
+        complete an attempt begun after the global best's last improvement; module docstring).
     """
 
     def __init__(self, objective: Objective, problem: Problem, *, n_particles: Optional[int] = None,
@@ -464,7 +470,8 @@ class PSO:
                  on_checkpoint: Optional[Callable[[SwarmState], None]] = None,
                  checkpoint_every: Optional[int] = DEFAULT_CHECKPOINT_EVERY,
                  callback: Optional[Callable[[IterationInfo], None]] = None, islands: int = 1,
-                 restart_window: Optional[int] = None, restart_tolerance: float = DEFAULT_RESTART_TOLERANCE):
+                 restart_window: Optional[int] = None, restart_tolerance: float = DEFAULT_RESTART_TOLERANCE,
+                 stop_rule: str = DEFAULT_STOP_RULE):
         if not isinstance(problem, Problem):
             raise TypeError("problem must be a taichi_flap.optimise.pso.Problem")
         if n_particles is not None and int(n_particles) < 1:
@@ -496,6 +503,9 @@ class PSO:
             raise ValueError(f"restart_tolerance must be >= 0; got {restart_tolerance}")
         self.restart_window = None if restart_window is None else int(restart_window)
         self.restart_tolerance = float(restart_tolerance)
+        if stop_rule not in STOP_RULES:
+            raise ValueError(f"stop_rule must be one of {STOP_RULES}; got {stop_rule!r}")
+        self.stop_rule = stop_rule
 
     # -- evaluation ------------------------------------------------------------------------------
     def _evaluate(self, positions: np.ndarray):
@@ -674,7 +684,8 @@ class PSO:
     def stop_reason(self, state: SwarmState) -> Optional[str]:
         """'tolerance', 'max_iterations' or None (continue); a function of the state only."""
         t, w = state.iteration, self.window
-        if state.restarts:  # every island completed an attempt since the global best last improved
+        if state.restarts and self.stop_rule == "every_island":  # every island completed an attempt
+            # since the global best last improved
             if self.tolerance is not None and w is not None and bool(np.all(state.island_done)):
                 return "tolerance"
         elif self.tolerance is not None and w is not None and t >= w and state.history_violation[t - w] == 0:
