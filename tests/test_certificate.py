@@ -248,3 +248,24 @@ def test_default_polish_starts_take_every_search_best_at_least_eight_at_most_six
     assert three[:3] == sorted(costs.reshape(3, 8).min(axis=1))
     many = cost_of(polish_starts(result, problem, None, 24))
     assert MAX_POLISH_STARTS == 16 and many == sorted(costs)[:16]
+
+
+def test_an_uncertified_polish_names_its_budget_and_a_noise_capped_step():
+    """docs/OPTIMISATION.md, tenth round: where the final polish ran out of budget, or the measured
+    noise put the step at its cap (the dragonfly with the thesis's induced-flow iteration: noise 7.8e-6,
+    step 1e-2, KKT 2.2), summary.json's reasons say so beside the KKT residual; a polish that converged
+    at a resolved step adds nothing."""
+    from types import SimpleNamespace
+
+    from taichi_flap.case.settings import OptimiseSettings
+    from taichi_flap.drivers.optimisation import polish_shortfalls
+    from taichi_flap.optimise.polish import STEP_MAX
+
+    settings = OptimiseSettings(fixed={}, bounds={})
+    short = polish_shortfalls(settings, SimpleNamespace(message="budget of evaluations spent", step=STEP_MAX,
+                                                        noise=7.8e-6))
+    assert len(short) == 2
+    assert "budget of evaluations spent" in short[0] and "optimise.polish_budget (1.5)" in short[0]
+    assert "7.8e-06" in short[1] and "induced_flow: thesis" in short[1]
+    assert polish_shortfalls(settings, SimpleNamespace(message="Optimization terminated successfully",
+                                                       step=1e-3, noise=1e-12)) == []

@@ -453,6 +453,23 @@ def run_polish(case: Case, search: Search, result: pso.Result, engine, stream=No
     return phase, time.perf_counter() - t0
 
 
+def polish_shortfalls(settings, final) -> list:
+    """Why an uncertified final polish fell short, where the polish can tell: SLSQP stopped by the budget
+    (or its iteration limit) before it converged, or the measured noise set the finite-difference step
+    at its cap, so that the gradient is not resolved (docs/OPTIMISATION.md, tenth round)."""
+    from ..optimise.polish import STEP_MAX
+
+    out = []
+    if not final.message.startswith("Optimization terminated"):
+        out.append(f"the final polish stopped before SLSQP converged ({final.message}): raise optimise.polish_budget "
+                   f"({settings.polish_budget:g}) or optimise.polish_max_iterations ({settings.polish_max_iterations})")
+    if final.step >= STEP_MAX:
+        out.append(f"the measured noise ({final.noise:.1e}, relative) sets the finite-difference step at its cap "
+                   f"{STEP_MAX:g}, so the gradient is not resolved below it (a solve stopped at a tolerance, e.g. "
+                   "model.induced_flow: thesis, is noisy; the momentum model is smooth)")
+    return out
+
+
 def certificate_summary(case: Case, search: Search, result: pso.Result, phase=None, polish_time=0.0) -> dict:
     """summary.json `certificate` (docs/OUTPUTS.md): how the optimum was found and whether it is a
     certified KKT point of the case's constrained problem."""
@@ -478,7 +495,7 @@ def certificate_summary(case: Case, search: Search, result: pso.Result, phase=No
                               "value": float(value), "active": bool(names.index((label, c_unit))
                                                                     in cert.active_constraints)}
     free = search.space.free
-    reasons = list(cert.reasons)
+    reasons = list(cert.reasons) + ([] if cert.certified else polish_shortfalls(settings, final))
     return {
         "optimiser": "cmaes+slsqp" if cma else "pso+slsqp", **phase_keys,
         "certified": bool(cert.certified and not reasons), "reasons": reasons,
