@@ -285,8 +285,8 @@ POWER_CURVE_HOW = (f"the optimum of `{POWER_CURVE_CASE}` at that speed (minimum 
                    "reduced protocol: 6 particles per free parameter, at most 150 iterations, 20 x 200 search "
                    "grid, seed 1, local polish on; re-evaluated on 100 x 1000; P/W total (aero + inertial)")
 POWER_CURVE_REASON = ("a reduced-protocol optimum is an upper bound on the model's minimum (4 seeds at this "
-                      "protocol: every optimum certified, the seeds within 2.2 % of the best at 1-5 m/s, one hover "
-                      "seed 31 % above it in another basin; docs/VALIDATION.md's 4-seed table); Willmott & "
+                      "protocol: every optimum certified, all four seeds at one optimum at 0-3 m/s, one seed 0.33 % "
+                      "and 1.88 % above the best at 4 and 5 m/s; docs/VALIDATION.md's 4-seed table); Willmott & "
                       "Ellington's is another quasi-steady model (constant induced velocity), not a measurement")
 
 WANG_RUSSELL_GAP = ("the 620 mg mass is an allometric estimate and the datum is 2-D CFD at 2/3 span extended by "
