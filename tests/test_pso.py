@@ -170,7 +170,10 @@ def test_same_seed_same_result_different_seed_different_trajectory():
     (mixed, MIXED, dict(max_iterations=80, islands=3)),  # three disjoint rings
     (mixed, MIXED, dict(max_iterations=80, islands=3, restart_window=6)),  # restarts before 17 and after 23
     (plateau, Problem([-2.0] * 3, [2.0] * 3), dict(max_iterations=1000, window=30, islands=2, restart_window=10)),
-], ids=["max_iterations", "tolerance", "islands", "restarts", "restarts_tolerance"])
+    (plateau, Problem([-2.0] * 3, [2.0] * 3), dict(max_iterations=1000, window=30, islands=2, restart_window=10,
+                                                   restart_tolerance=1e-2, stop_rule="global_best")),  # the defaults
+    # with the polish since the tenth round (docs/OPTIMISATION.md)
+], ids=["max_iterations", "tolerance", "islands", "restarts", "restarts_tolerance", "restarts_global_best"])
 def test_resume_from_checkpoint_is_bit_identical(tmp_path, objective, problem, options):
     """Run A uninterrupted; run B stopped at iteration 17 (its final checkpoint), loaded and
     continued; run C interrupted by a KeyboardInterrupt inside the objective at iteration 23 and
