@@ -193,10 +193,14 @@ class _Scaled:
         key = u.tobytes()
         if key in self.gradients:
             return self.gradients[key]
-        grad, jac = (self.differences(u, self.step) if self.scheme == "central"
-                     else self.forward_differences(u, self.step))
+        grad, jac = self.scheme_differences(u, self.step)
         self.gradients[key] = (grad, jac)
         return grad, jac
+
+    def scheme_differences(self, u, step):
+        """(grad f, jac c) at u with the step(s) ``step`` in this polish's own differences (``scheme``:
+        central or forward), not cached."""
+        return self.differences(u, step) if self.scheme == "central" else self.forward_differences(u, step)
 
     def differences(self, u, step):
         """(grad f (n,), jac c (m, n)) at u by differences with the step(s) ``step`` (a number or one
@@ -436,9 +440,7 @@ def polish(fun: BatchFunction, x0, lower, upper, *, integers: Optional[Mapping[i
             grad, jac = scaled.derivatives(u)
             cert = kkt_certificate(u, grad, c, jac, f_scale=f_scale, tolerance=tolerance,
                                    feasibility_tolerance=feasibility_tolerance)
-        twice = 2.0 * np.asarray(scaled.step, float)  # the step's check, in the polish's own differences
-        grad2, jac2 = (scaled.differences(u, twice) if differences == "central"
-                       else scaled.forward_differences(u, twice))
+        grad2, jac2 = scaled.scheme_differences(u, 2.0 * np.asarray(scaled.step, float))  # the step's check
         cert.stationarity_twice_the_step = kkt_certificate(u, grad2, c, jac2, f_scale=f_scale, tolerance=tolerance,
                                                            feasibility_tolerance=feasibility_tolerance).stationarity
         feasible = bool(np.min(c, initial=0.0) >= -feasibility_tolerance)
